@@ -1,6 +1,6 @@
 """Ego policies that use no game: IDM, MOBIL and a COR-MP reconstruction.
 
-Each implements `repro.policies.Policy` and picks one of the scenario's two EV
+Each implements `repro.policy.Policy` and picks one of the scenario's two EV
 actions (0: go, 1: yield) at every policy step. See `docs/baselines.md`.
 """
 

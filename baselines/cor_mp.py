@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from repro.policies import Decision
+from repro.policy import Decision, Traits
 from repro.scenarios import Merging, Roundabout, Scene
 from repro.vehicles import Hold, YieldTo
 
@@ -213,7 +213,7 @@ class CorMpPolicy:
         "COR-MP (Essalmi et al. 2024), a RECONSTRUCTION from its public outline: "
         "loss-averse resource profit over a 3 s prediction"
     )
-    receding: bool = True
+    traits: Traits = Traits(receding=True, observes_iv=True, paper_label="COR-MP")
     parameters: CorMpParameters = field(default_factory=CorMpParameters)
 
     def decide(self, scene, rng: np.random.Generator) -> Decision:

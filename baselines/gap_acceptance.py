@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from repro.policies import Decision
+from repro.policy import Decision
 from repro.scenarios import Scene
 
 from .conflict import GO, YIELD, committed, current_action, pair

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from repro.policies import Decision
+from repro.policy import Decision, Traits
 
 from .drivers import IdmParameters, MobilParameters, Pair, idm_accelerations
 from .gap_acceptance import decide_gap
@@ -35,7 +35,7 @@ class IdmPolicy:
         "IDM (Treiber et al. 2000), regular driver: goes when neither vehicle "
         "must brake harder than b"
     )
-    receding: bool = True
+    traits: Traits = Traits(receding=True, observes_iv=True, paper_label="IDM")
     idm: IdmParameters = field(default_factory=IdmParameters)
     commit_deceleration_mps2: float = COMMIT_DECELERATION_MPS2
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from repro.policies import Decision
+from repro.policy import Decision, Traits
 
 from .drivers import IdmParameters, MobilParameters, Pair, mobil_accepts
 from .gap_acceptance import decide_gap
@@ -33,7 +33,7 @@ class MobilPolicy:
         "MOBIL (Kesting et al. 2007), regular driver: goes when neither vehicle "
         "must brake harder than b_safe"
     )
-    receding: bool = True
+    traits: Traits = Traits(receding=True, observes_iv=True, paper_label="MOBIL")
     idm: IdmParameters = field(default_factory=IdmParameters)
     mobil: MobilParameters = field(default_factory=MobilParameters)
 

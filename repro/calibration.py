@@ -10,8 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
+from . import files
 from .outcomes import OUTCOMES
-from .runner import Task, episode_seed, run_tasks, write_json_atomic
+from .runner import Task, episode_seed, run_tasks
 
 JOINT_ACTIONS = ((0, 0), (0, 1), (1, 0), (1, 1))
 
@@ -68,5 +69,5 @@ def calibrate(
         **run_options,
     )
     matrix = calibration_matrix(summary)
-    write_json_atomic(matrix, out_dir / "calibration.json")
+    files.write_json(out_dir / "calibration.json", matrix)
     return matrix

@@ -20,7 +20,7 @@ import qgame
 from qgame import analysis
 from qgame.gates import GATES
 
-from . import paper
+from . import files, paper
 from .metrics import Z_95
 
 STATUSES = (
@@ -565,4 +565,4 @@ def write_markdown(claims: list[Claim], path: Path) -> None:
         + ", ".join(f"{s} {sum(c.status == s for c in claims)}" for s in STATUSES),
         "",
     ]
-    path.write_text("\n".join(lines))
+    files.write_text(path, "\n".join(lines))

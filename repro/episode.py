@@ -19,7 +19,7 @@ from .config import RunConfig
 from .iv_policies import REACTIVE_ACTION, iv_action
 from .methods import get_method
 from .outcomes import classify
-from .policies import Decision
+from .policy import Decision
 from .scenarios import SCENARIO_CLASSES, Scene
 
 OFF_ROAD_MARGIN_M = 1.0  # violation: EV centre this far outside its closest lane
@@ -159,7 +159,9 @@ def run_episode(
             if trace is not None:
                 trace.decisions.append((t, decision))
                 trace.events.append((t, "INFO", f"decision: EV action {ev_choice}"))
-            receding = protocol.decision == "receding" or (policy and policy.receding)
+            receding = protocol.decision == "receding" or (
+                policy is not None and policy.traits.receding
+            )
             next_decision_s = (
                 t + 1.0 / protocol.policy_frequency_hz if receding else math.inf
             )

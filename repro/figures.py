@@ -18,6 +18,7 @@ import qgame  # noqa: E402
 from qgame import analysis  # noqa: E402
 from qgame.gates import GATES  # noqa: E402
 
+from . import files  # noqa: E402
 from .outcomes import OUTCOMES  # noqa: E402
 
 STATES = ("s00", "s01", "s10", "s11")
@@ -170,6 +171,6 @@ def write_all(directory: Path, rows: list[dict], matrix: dict) -> list[Path]:
 
 def _save(fig, path: Path) -> Path:
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    files.save_figure(path, fig, dpi=110)
     plt.close(fig)
     return path

@@ -14,11 +14,9 @@ paths: `docs/recording.md`.
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import json
 import math
-import os
 import uuid
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass
@@ -30,6 +28,7 @@ import rerun.blueprint as rrb
 from highway_env.road.lane import LineType, StraightLane
 from highway_env.vehicle.kinematics import Vehicle
 
+from . import files
 from .config import RunConfig
 from .episode import EpisodeResult, Trace
 from .scenarios import SCENARIO_CLASSES, Merging, Scenario
@@ -231,26 +230,20 @@ def _stream(rid: str) -> rr.RecordingStream:
 
 
 def _write(path: Path, rec: rr.RecordingStream, write, blueprint) -> Path:
-    """Stream `write()`'s data into a temporary file beside `path`, then rename."""
-    part = path.with_name(f".{path.name}.part")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
+    """Stream `write()`'s data into `path` atomically (`repro.files`)."""
+
+    def stream(tmp: Path) -> None:
         with rec:
-            rec.save(part, default_blueprint=blueprint)
+            rec.save(tmp, default_blueprint=blueprint)
             write()
-        os.replace(part, path)
+
+    try:
+        return files.write_atomic(path, stream)
     except (OSError, RuntimeError) as error:  # the file sink raises RuntimeError
-        with contextlib.suppress(OSError):
-            part.unlink(missing_ok=True)
         reason = getattr(error, "strerror", None) or str(error).splitlines()[0]
         raise RecordingError(
             f"cannot write recording {str(path)!r}: {reason}"
         ) from None
-    except BaseException:
-        with contextlib.suppress(OSError):
-            part.unlink(missing_ok=True)
-        raise
-    return path
 
 
 def _log_properties(rec, result, config, scenario_name, method_params) -> None:

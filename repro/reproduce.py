@@ -16,6 +16,7 @@ import csv
 import datetime as dt
 import html
 import importlib.metadata
+import io
 import json
 import math
 import os
@@ -28,12 +29,12 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
-from . import paper
+from . import files, paper
 from .calibration import calibration_matrix, calibration_tasks
 from .config import SCENARIOS, load_config
 from .methods import get_method
 from .metrics import Z_95
-from .runner import RunError, grid, run_tasks, write_json_atomic
+from .runner import RunError, grid, run_tasks
 from .sweeps import load_sweep, shipped_sweeps
 
 FULL_EPISODES = 1000  # per cell: 95 % Wilson half-width <= 3.1 points at any rate
@@ -149,7 +150,7 @@ def run(settings: Settings, *, progress: bool | None = None) -> dict:
         recorder_factory=recorder,
     )
     calibration = calibration_matrix([r for r in summary if r["iv_policy"] == "forced"])
-    write_json_atomic(calibration, out / "calibration.json")
+    files.write_json(out / "calibration.json", calibration)
     episodes = pq.read_table(out / "episodes" / "episodes.parquet").to_pylist()
     rows = table_rows(cells, summary, episodes, calibration)
     write_table(rows, out)
@@ -159,7 +160,7 @@ def run(settings: Settings, *, progress: bool | None = None) -> dict:
     figure_paths = figures.write_all(out / "figures", rows, calibration)
     claim_rows = claims.evaluate(rows, episodes)
     claims.write_markdown(claim_rows, out / "claims.md")
-    write_json_atomic([asdict(c) for c in claim_rows], out / "claims.json")
+    files.write_json(out / "claims.json", [asdict(c) for c in claim_rows])
     run_rrd = _record_run(settings, rows, config)
     write_report(out / "report.html", settings, rows, figure_paths, claim_rows)
     manifest = _manifest(settings, config, started, tasks, summary, run_rrd)
@@ -167,7 +168,7 @@ def run(settings: Settings, *, progress: bool | None = None) -> dict:
         "start": load_start[0],
         "end": os.getloadavg()[0],
     }
-    write_json_atomic(manifest, out / "manifest.json")
+    files.write_json(out / "manifest.json", manifest)
     return manifest
 
 
@@ -192,7 +193,7 @@ def _check_resumable(out: Path, settings: Settings, config) -> None:
                 "--run or --results-dir, or delete it"
             )
         return
-    write_json_atomic(identity, path)
+    files.write_json(path, identity)
 
 
 def table_rows(
@@ -303,16 +304,17 @@ CSV_FIELDS = [
 
 def write_table(rows: list[dict], out: Path) -> None:
     """table.csv (machine-readable) and table.md (the paper's table, side by side)."""
-    with (out / "table.csv").open("w", newline="") as stream:
-        writer = csv.DictWriter(stream, CSV_FIELDS)
-        writer.writeheader()
-        for row in rows:
-            flat = {k: row.get(k) for k in CSV_FIELDS}
-            for name in ("cr", "sr", "hd"):
-                low, high = row.get(f"{name}_ci") or (None, None)
-                flat[f"{name}_low"], flat[f"{name}_high"] = low, high
-            writer.writerow(flat)
-    (out / "table.md").write_text(markdown_table(rows))
+    stream = io.StringIO()
+    writer = csv.DictWriter(stream, CSV_FIELDS)
+    writer.writeheader()
+    for row in rows:
+        flat = {k: row.get(k) for k in CSV_FIELDS}
+        for name in ("cr", "sr", "hd"):
+            low, high = row.get(f"{name}_ci") or (None, None)
+            flat[f"{name}_low"], flat[f"{name}_high"] = low, high
+        writer.writerow(flat)
+    files.write_text(out / "table.csv", stream.getvalue())
+    files.write_text(out / "table.md", markdown_table(rows))
 
 
 def markdown_table(rows: list[dict]) -> str:
@@ -420,7 +422,7 @@ def write_report(
         parts.append(f"<h3>{html.escape(figure.stem)}</h3>{_inline_png(figure)}")
     parts += sweep_section(Path(settings.sweeps_dir))
     parts.append("</body></html>\n")
-    path.write_text("\n".join(parts))
+    files.write_text(path, "\n".join(parts))
 
 
 def sweep_section(sweeps_dir: Path) -> list[str]:

@@ -15,11 +15,9 @@ import concurrent.futures as cf
 import dataclasses
 import functools
 import hashlib
-import json
 import multiprocessing
 import os
 import sys
-import tempfile
 import traceback
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
@@ -27,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import files
 from . import table as tables
 from .config import RunConfig
 from .episode import EpisodeResult, Trace, run_episode
@@ -116,32 +115,17 @@ def run_tasks(
     show = sys.stderr.isatty() if progress is None else progress
     with _progress_bar(len(tasks), len(tasks) - len(todo), show) as bar:
         for rows in execute(todo, config, workers, recorder_factory):
-            tables.write_atomic(tables.to_table(rows), parts_dir / _part_name(rows))
+            files.write_parquet(parts_dir / _part_name(rows), tables.to_table(rows))
             bar.update(len(rows))
     merged = tables.read_parts(parts_dir)
     wanted = {task.key for task in tasks}
     keys = zip(*(merged.column(k).to_pylist() for k in tables.KEY), strict=True)
     mask = [key in wanted for key in keys]
     episodes = tables.sort_rows(merged.filter(mask))
-    tables.write_atomic(episodes, out_dir / "episodes.parquet")
+    files.write_parquet(out_dir / "episodes.parquet", episodes)
     summary = summarize(episodes)
-    write_json_atomic(summary, out_dir / "summary.json")
+    files.write_json(out_dir / "summary.json", summary)
     return summary
-
-
-def write_json_atomic(data: object, path: Path) -> None:
-    """Write JSON so that a reader never sees a half-written file."""
-    handle, tmp = tempfile.mkstemp(
-        dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
-    )
-    try:
-        with os.fdopen(handle, "w") as stream:
-            json.dump(data, stream, indent=2)
-            stream.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _part_name(rows: list[EpisodeResult]) -> str:

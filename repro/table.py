@@ -1,9 +1,7 @@
-"""The episodes table: one row per episode, fixed Arrow schema, atomic Parquet."""
+"""The episodes table: one row per episode, fixed Arrow schema."""
 
 from __future__ import annotations
 
-import os
-import tempfile
 import typing
 from pathlib import Path
 
@@ -32,21 +30,6 @@ def to_table(rows: list[EpisodeResult]) -> pa.Table:
     """Rows as an Arrow table with the fixed schema."""
     columns = {name: [getattr(row, name) for row in rows] for name in SCHEMA.names}
     return pa.table(columns, schema=SCHEMA)
-
-
-def write_atomic(table: pa.Table, path: Path) -> None:
-    """Write `table` to `path` so that a reader never sees a half-written file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, tmp = tempfile.mkstemp(
-        dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
-    )
-    os.close(handle)
-    try:
-        pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def read_parts(parts_dir: Path) -> pa.Table:

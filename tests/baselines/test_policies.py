@@ -45,7 +45,7 @@ def roundabout_scene(iv_upstream_m: float):
 def test_registered_and_receding(name):
     method = get_method(name)
     assert method.name == name
-    assert method.receding
+    assert method.traits.receding
     assert isinstance(method.params(), dict) and method.params()
 
 

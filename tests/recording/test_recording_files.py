@@ -95,15 +95,14 @@ def test_unwritable_directory_is_a_one_line_error_and_keeps_files(tmp_path, conf
     assert sorted(p.name for p in tmp_path.rglob("*")) == ["a.rrd", "afile", "ok"]
 
 
-@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
-def test_full_disk_is_an_error_and_leaves_the_previous_file(tmp_path, config):
+def test_full_disk_is_an_error_and_leaves_the_previous_file(tmp_path, config, request):
     result, trace = simulate(config, "merging", "qg-u1-2", "uniform", 2)
     params = get_method("qg-u1-2").params()
     path = recording.record_episode(
         tmp_path / "ep.rrd", result, trace, config, "merging", params
     )
     before = path.read_bytes()
-    (tmp_path / ".ep.rrd.part").symlink_to("/dev/full")  # the sink's temporary file
+    request.getfixturevalue("full_disk")
     with pytest.raises(recording.RecordingError, match="ep.rrd"):
         recording.record_episode(path, result, trace, config, "merging", params)
     assert path.read_bytes() == before

@@ -10,7 +10,8 @@ from qgame.models import QGG4, QGU1
 from repro import sweeps
 from repro.cli import main
 from repro.methods import get_method
-from repro.policies import ObservedGatePolicy
+from repro.methods.game import ObservedGatePolicy
+from repro.methods.names import angle, method_name, parse_method_name
 from repro.runner import RunError
 
 TINY = {
@@ -28,17 +29,17 @@ TINY = {
 
 
 def test_angles_accept_numbers_and_multiples_of_pi():
-    assert sweeps.angle("3pi/8") == pytest.approx(3 * np.pi / 8)
-    assert sweeps.angle("pi") == pytest.approx(np.pi)
-    assert sweeps.angle("0.5") == 0.5
+    assert angle("3pi/8") == pytest.approx(3 * np.pi / 8)
+    assert angle("pi") == pytest.approx(np.pi)
+    assert angle("0.5") == 0.5
     with pytest.raises(ValueError, match="multiple of pi"):
-        sweeps.angle("tau")
+        angle("tau")
 
 
 def test_parameterised_names_round_trip_and_build_in_get_method():
-    name = sweeps.method_name("qg-u1", {"theta_ev": "pi/2", "gamma": "pi/4"})
+    name = method_name("qg-u1", {"theta_ev": "pi/2", "gamma": "pi/4"})
     assert name == "qg-u1[gamma=pi/4,theta_ev=pi/2]"
-    assert sweeps.parse_method_name(name) == (
+    assert parse_method_name(name) == (
         "qg-u1",
         {"gamma": "pi/4", "theta_ev": "pi/2"},
     )
@@ -129,7 +130,7 @@ def test_a_sweep_writes_one_table_with_its_parameters_and_resumes(tmp_path):
     partial = tmp_path / "b"
     sweeps.run_sweep(sweep, partial, workers=1)
     for run in (partial / "runs").iterdir():
-        if run.name != sweeps._run_dir(partial, first).name:
+        if run.name != sweeps.run._run_dir(partial, first).name:
             for part in (run / "parts").iterdir():
                 part.unlink()
     assert sweeps.run_sweep(sweep, partial, workers=1, resume=True) == records

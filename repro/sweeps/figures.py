@@ -5,11 +5,12 @@ a second (hue) axis. Also their run-level Rerun recording."""
 from __future__ import annotations
 
 import math
-import os
 import uuid
 from pathlib import Path
 
 import matplotlib
+
+from .. import files
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -60,11 +61,8 @@ def plot(sweep, records: list[dict], path: Path) -> Path:
             if figure["kind"] == "heatmap":
                 ax.set_ylabel(AXIS_TITLES.get(y, y))
     fig.suptitle(f"{sweep.name}: {sweep.description} ({sweep.episodes} ep/cell)")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=110)
+    files.save_figure(path, fig, dpi=110)
     plt.close(fig)
-    os.replace(tmp, path)
     return path
 
 
@@ -102,19 +100,20 @@ def record_figures(path: Path, pngs: list[Path], *, run: str) -> Path:
     """Write the figure PNGs as images into a run-level `.rrd` at `path`."""
     import rerun as rr
 
-    from .recording import APPLICATION_ID, NAMESPACE
+    from ..recording import APPLICATION_ID, NAMESPACE
 
     rid = str(uuid.uuid5(NAMESPACE, f"figures/{run}"))
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=rid, send_properties=False)
     rec.set_log_time_enabled(False)
-    part = path.with_name(f".{path.name}.part")
-    with rec:
-        rec.save(part)
-        rec.send_recording_name(f"{run} figures")
-        for png in pngs:
-            rec.log(f"figures/{png.stem}", rr.EncodedImage(path=png), static=True)
-    os.replace(part, path)
-    return path
+
+    def write(tmp: Path) -> None:
+        with rec:
+            rec.save(tmp)
+            rec.send_recording_name(f"{run} figures")
+            for png in pngs:
+                rec.log(f"figures/{png.stem}", rr.EncodedImage(path=png), static=True)
+
+    return files.write_atomic(path, write)
 
 
 def _unique(values) -> list:

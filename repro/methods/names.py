@@ -1,0 +1,76 @@
+"""The grammar of parameterised method names: `FAMILY[key=value,...]`.
+
+`qg-u1[gamma=pi/4,theta_ev=pi/2]` is QG-U1 with those angles and the family's
+defaults for the rest; angles are numbers or `[k*]pi[/n]`. Parameters appear
+in the family's order in a canonical name, so one method has one name.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from qgame.gates import GATES
+
+FAMILIES = {
+    "qg-u1": {"gamma": "0", "theta_ev": "0", "theta_iv": "0", "psi0": "uniform"},
+    "qg-g4": {"ev_gate": "I", "iv_gate": "observed", "gamma": "pi/2", "psi0": "10"},
+}
+"""Method families and their parameters' defaults (the QG-G4 ones: the preset)."""
+ANGLES = ("gamma", "theta_ev", "theta_iv")
+IV_GATE_READINGS = ("observed", "blind")  # QG-G4's IV gate taken from the scene
+GATE_NAMES = tuple(GATES)
+_ANGLE = re.compile(r"^(?:(?P<k>[0-9.]+)\*?)?pi(?:/(?P<n>[0-9.]+))?$")
+_NAME = re.compile(r"^(?P<family>[a-z0-9-]+)\[(?P<params>[^\[\]]*)\]$")
+
+
+def angle(text: str) -> float:
+    """A number or `[k*]pi[/n]` (for example "pi/4", "3pi/8") in radians."""
+    text = text.replace(" ", "")
+    match = _ANGLE.match(text)
+    if match:
+        return float(match["k"] or 1) * np.pi / float(match["n"] or 1)
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(
+            f"expected a number or a multiple of pi, got {text!r}"
+        ) from None
+
+
+def is_parameterised(name: str) -> bool:
+    """Whether `name` is written `FAMILY[...]`."""
+    return name.endswith("]") and "[" in name
+
+
+def method_name(family: str, params: dict[str, str]) -> str:
+    """The canonical name of a parameterised method, parameters in family order."""
+    order = [key for key in FAMILIES[family] if key in params]
+    return f"{family}[{','.join(f'{key}={params[key]}' for key in order)}]"
+
+
+def parse_method_name(name: str) -> tuple[str, dict[str, str]]:
+    """Family and parameters (as text) of `qg-u1[gamma=pi/4,...]`."""
+    match = _NAME.match(name.replace(" ", ""))
+    if not match or match["family"] not in FAMILIES:
+        raise ValueError(
+            f"method: {name!r} is not FAMILY[key=value,...] with FAMILY one of "
+            f"{', '.join(FAMILIES)}"
+        )
+    family, params = match["family"], {}
+    for item in filter(None, match["params"].split(",")):
+        key, sep, value = item.partition("=")
+        if not sep or key not in FAMILIES[family] or key in params:
+            raise ValueError(
+                f"method {name!r}: bad parameter {item!r}; "
+                f"allowed once each: {', '.join(FAMILIES[family])}"
+            )
+        params[key] = value
+    return family, params
+
+
+def parameter_values(family: str, params: dict[str, str]) -> dict[str, object]:
+    """Every parameter of the family, defaults filled in; angles as floats."""
+    values = {**FAMILIES[family], **params}
+    return {k: angle(v) if k in ANGLES else v for k, v in values.items()}

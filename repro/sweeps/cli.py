@@ -1,0 +1,67 @@
+"""`python -m repro sweep`: its options and its main."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from .run import run_sweep
+from .spec import DEFAULT_OUT, SweepError, load_sweep, shipped_sweeps
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The `python -m repro sweep` options (the backend ones are added by the CLI)."""
+    parser.add_argument(
+        "--config",
+        required=True,
+        help=f"sweep TOML: a path or a shipped name ({', '.join(shipped_sweeps())})",
+    )
+    parser.add_argument(
+        "--out", type=Path, default=None, help="output directory (sweeps_out/<name>)"
+    )
+    parser.add_argument(
+        "--workers", type=int, default=None, help="processes (default: all cores)"
+    )
+    parser.add_argument(
+        "--resume", action="store_true", help="continue a sweep in --out"
+    )
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the sweep the parsed `args` name; print its cells; exit status."""
+    if args.workers is not None and args.workers < 1:
+        raise SweepError(f"--workers: must be >= 1, got {args.workers}")
+    sweep = load_sweep(args.config)
+    out = args.out or DEFAULT_OUT / sweep.name
+    try:
+        records = run_sweep(
+            sweep,
+            out,
+            workers=args.workers,
+            resume=args.resume,
+            backend=args.backend,
+            address=args.address,
+        )
+    except KeyboardInterrupt:
+        print(
+            f"interrupted: finished chunks are kept in {out}; continue with --resume",
+            file=sys.stderr,
+        )
+        return 130
+    print(f"{'scenario':11s} {'iv':9s} {'n':>5} {'CR':>6} {'SR':>6}  method")
+    for r in records:
+        cr, sr = r["collision_rate"], r["success_rate"]
+        cr_text = "nan" if math.isnan(cr) else f"{cr:.1%}"
+        sr_text = "nan" if math.isnan(sr) else f"{sr:.1%}"
+        print(
+            f"{r['scenario']:11s} {r['iv_policy']:9s} {r['episodes']:5d} "
+            f"{cr_text:>6} {sr_text:>6}  {r['method']}"
+        )
+    print(f"wrote {out / 'sweep.parquet'} and {out / 'cells.csv'}")
+    errors = sum(r["errors"] for r in records)
+    if errors:
+        print(f"error: {errors} episodes raised; see the 'error' column")
+        return 1
+    return 0

@@ -1,0 +1,298 @@
+"""Sweep files: a strict TOML grid of cells, validated before any work."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..config import (
+    CONFIG_DIR,
+    SCENARIOS,
+    ConfigError,
+    RunConfig,
+    config_from_dict,
+    load_config,
+)
+from ..iv_policies import IV_POLICIES
+from ..methods import MethodError, get_method, methods
+from ..methods.names import (
+    FAMILIES,
+    GATE_NAMES,
+    IV_GATE_READINGS,
+    method_name,
+    parameter_values,
+)
+
+SWEEP_DIR = Path(__file__).parent
+PARAM = "param."  # prefix of the family parameters' columns in the sweep table
+TOP_KEYS = ("description", "episodes", "seed", "base_config", "family", "params")
+TOP_KEYS += ("grid", "figure")
+FIGURE_KEYS = ("kind", "x", "y")
+FIGURE_KINDS = ("heatmap", "bars")
+SUMMARY_KEYS = ("scenario", "iv_policy", "episodes", "errors", "collisions")
+SUMMARY_KEYS += ("successes", "failures", "collision_rate", "success_rate")
+SUMMARY_KEYS += ("mean_headway_m",)
+
+
+DEFAULT_OUT = Path("sweeps_out")
+"""Where `python -m repro sweep` writes `<name>/` unless told otherwise."""
+
+
+class SweepError(ConfigError):
+    """A sweep file or value that is not allowed."""
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One grid point: its run-config overrides, scenario, method and IV policy."""
+
+    overrides: tuple[tuple[str, object], ...]
+    scenario: str
+    method: str
+    iv_policy: str
+    labels: tuple[tuple[str, str], ...]  # axis -> value as written, for figures
+    params: tuple[tuple[str, object], ...]  # family parameters, as used
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep file."""
+
+    name: str
+    description: str
+    episodes: int
+    seed: int
+    base: RunConfig
+    axes: tuple[tuple[str, tuple], ...]  # in grid order, every axis listed
+    family: str | None
+    params: tuple[tuple[str, str], ...]  # the family's fixed parameters
+    figure: tuple[tuple[str, str], ...]
+    raw: dict
+
+    def cells(self) -> list[Cell]:
+        """Every cell, in grid order."""
+        names = [name for name, _ in self.axes]
+        cells = []
+        for point in itertools.product(*(values for _, values in self.axes)):
+            chosen = dict(zip(names, point, strict=True))
+            labels = tuple((k, _label(v)) for k, v in chosen.items())
+            overrides = tuple((k, v) for k, v in chosen.items() if "." in k)
+            if self.family:
+                given = dict(self.params)
+                given.update(
+                    {
+                        k: _text(v)
+                        for k, v in chosen.items()
+                        if k in FAMILIES[self.family]
+                    }
+                )
+                method = method_name(self.family, given)
+                params = tuple(parameter_values(self.family, given).items())
+            else:
+                method, params = chosen["method"], ()
+            cells.append(
+                Cell(
+                    overrides,
+                    chosen["scenario"],
+                    method,
+                    chosen["iv_policy"],
+                    labels,
+                    params,
+                )
+            )
+        return cells
+
+
+def resolve(name_or_path: str | Path) -> Path:
+    """A sweep file by path, or a shipped one by name (`gate-pairs`, `x.toml`)."""
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    shipped = SWEEP_DIR / f"{path.stem}.toml"
+    if shipped.is_file():
+        return shipped
+    raise SweepError(
+        f"sweep: no such file or shipped sweep {str(name_or_path)!r}; shipped: "
+        f"{', '.join(shipped_sweeps())}"
+    )
+
+
+def shipped_sweeps() -> list[str]:
+    """The names of the sweeps in `repro/sweeps/`."""
+    return sorted(p.stem for p in SWEEP_DIR.glob("*.toml"))
+
+
+def load_sweep(name_or_path: str | Path) -> Sweep:
+    """Read and validate a sweep file."""
+    path = resolve(name_or_path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as error:
+        raise SweepError(f"sweep: {path} is not valid TOML ({error})") from None
+    return sweep_from_dict(raw, path.stem, path.parent)
+
+
+def sweep_from_dict(raw: dict, name: str, root: Path = SWEEP_DIR) -> Sweep:
+    """Validate a sweep given as nested dicts; `root` resolves `base_config` paths."""
+    _known("", raw, TOP_KEYS)
+    description = _typed("description", raw.get("description", ""), str)
+    episodes = _typed("episodes", raw.get("episodes"), int)
+    seed = _typed("seed", raw.get("seed", 0), int)
+    if episodes < 1 or seed < 0:
+        raise SweepError("episodes: must be >= 1; seed: must be >= 0")
+    base_name = _typed("base_config", raw.get("base_config", "default"), str)
+    base_path = root / base_name
+    if not base_path.is_file():
+        base_path = CONFIG_DIR / f"{Path(base_name).stem}.toml"
+    base = load_config(base_path)
+    family = raw.get("family")
+    if family is not None and family not in FAMILIES:
+        raise SweepError(f"family: unknown {family!r}; allowed: {', '.join(FAMILIES)}")
+    params = _typed("params", raw.get("params", {}), dict)
+    if params and family is None:
+        raise SweepError("params: only with a family")
+    if family:
+        _known("params.", params, FAMILIES[family])
+    fixed = {k: _text(v) for k, v in params.items()}
+    axes = _axes(_typed("grid", raw.get("grid", {}), dict), family, base)
+    overlap = sorted(set(fixed) & {k for k, _ in axes})
+    if overlap:
+        raise SweepError(f"params.{overlap[0]}: also a grid axis; give it once")
+    figure = _figure(_typed("figure", raw.get("figure", {}), dict), axes)
+    sweep = Sweep(
+        name,
+        description,
+        episodes,
+        seed,
+        base,
+        axes,
+        family,
+        tuple(fixed.items()),
+        figure,
+        raw,
+    )
+    for cell in sweep.cells():  # every method builds, every config validates
+        _build_method(cell.method)
+    for overrides in {cell.overrides for cell in sweep.cells()}:
+        try:
+            point_config(base, overrides)
+        except ConfigError as error:
+            raise SweepError(f"grid: {error}") from None
+    return sweep
+
+
+def _axes(raw_grid: dict, family: str | None, base: RunConfig) -> tuple:
+    allowed = ["scenario", "iv_policy"]
+    allowed += list(FAMILIES[family]) if family else ["method"]
+    for key, values in raw_grid.items():
+        if "." not in key and key not in allowed:
+            raise SweepError(
+                f"grid.{key}: unknown axis; allowed: {', '.join(allowed)} or a "
+                "run-config key such as protocol.decision"
+            )
+        if "." in key:
+            _override_key(key, base)
+        if key == "method" and values == "all":
+            raw_grid = {**raw_grid, "method": list(methods())}
+        elif not isinstance(values, list) or not values:
+            raise SweepError(f"grid.{key}: expected a non-empty list of values")
+        elif len({repr(v) for v in values}) != len(values):
+            raise SweepError(f"grid.{key}: a value is listed twice")
+    grid_ = dict(raw_grid)
+    grid_.setdefault("scenario", list(SCENARIOS))
+    grid_.setdefault("iv_policy", ["uniform"])
+    if not family and "method" not in grid_:
+        raise SweepError("grid.method: needed when no family is given")
+    for key, allowed_values in (("scenario", SCENARIOS), ("iv_policy", IV_POLICIES)):
+        for value in grid_[key]:
+            if value not in allowed_values:
+                raise SweepError(
+                    f"grid.{key}: unknown {value!r}; allowed: "
+                    f"{', '.join(allowed_values)}"
+                )
+    for key in ("ev_gate", "iv_gate"):
+        allowed_values = GATE_NAMES + (IV_GATE_READINGS if key == "iv_gate" else ())
+        for value in grid_.get(key, []):
+            if value not in allowed_values:
+                raise SweepError(
+                    f"grid.{key}: unknown {value!r}; allowed: "
+                    f"{', '.join(allowed_values)}"
+                )
+    return tuple((k, tuple(hashable(v) for v in vs)) for k, vs in grid_.items())
+
+
+def _figure(raw: dict, axes: tuple) -> tuple:
+    if not raw:
+        return ()
+    _known("figure.", raw, FIGURE_KEYS)
+    kind = raw.get("kind")
+    if kind not in FIGURE_KINDS:
+        raise SweepError(
+            f"figure.kind: {kind!r} not allowed; allowed: {', '.join(FIGURE_KINDS)}"
+        )
+    sizes = dict((k, len(v)) for k, v in axes)
+    for key in ("x", "y"):
+        if raw.get(key) not in sizes:
+            raise SweepError(f"figure.{key}: must name a grid axis, got {raw.get(key)}")
+    shown = {"scenario", raw["x"], raw["y"]}
+    for axis, size in sizes.items():
+        if size > 1 and axis not in shown:
+            raise SweepError(
+                f"figure: axis {axis!r} has {size} values but is not on the figure"
+            )
+    return (("kind", kind), ("x", raw["x"]), ("y", raw["y"]))
+
+
+def _override_key(key: str, base: RunConfig) -> None:
+    section, _, name = key.partition(".")
+    sections = base.to_dict()
+    if section not in sections or name not in sections[section]:
+        raise SweepError(f"grid.{key}: not a run-config key (section.key)")
+
+
+def point_config(base: RunConfig, overrides: tuple) -> RunConfig:
+    if not overrides:
+        return base
+    raw = json.loads(json.dumps(base.to_dict()))  # ranges as lists, as in TOML
+    for key, value in overrides:
+        section, _, name = key.partition(".")
+        raw[section][name] = list(value) if isinstance(value, tuple) else value
+    return config_from_dict(raw)
+
+
+def _build_method(name: str) -> None:
+    try:
+        get_method(name)
+    except (MethodError, ValueError) as error:
+        raise SweepError(f"grid: {error}") from None
+
+
+def _known(prefix: str, raw: dict, allowed) -> None:
+    unknown = sorted(set(raw) - set(allowed))
+    if unknown:
+        raise SweepError(
+            f"{prefix}{unknown[0]}: unknown key; allowed: {', '.join(allowed)}"
+        )
+
+
+def _typed(key: str, value: object, kind: type):
+    if isinstance(value, bool) or not isinstance(value, kind):
+        raise SweepError(f"{key}: expected {kind.__name__}, got {value!r}")
+    return value
+
+
+def hashable(value: object) -> object:
+    return tuple(value) if isinstance(value, list) else value
+
+
+def _text(value: object) -> str:
+    return repr(float(value)) if isinstance(value, int | float) else str(value)
+
+
+def _label(value: object) -> str:
+    if isinstance(value, tuple):
+        return "[" + ", ".join(f"{v:g}" for v in value) + "]"
+    return f"{value:g}" if isinstance(value, int | float) else str(value)
