@@ -13,8 +13,9 @@ serialisation and object store round trips.
 import pytest
 
 from repro import ray_backend
+from repro.chunks import grid, run_chunk
 from repro.config import load_config
-from repro.runner import _execute, grid, run_chunk
+from repro.runner import execute_local
 
 CONFIG = load_config()
 WORKERS = 2
@@ -71,7 +72,7 @@ def test_in_process(benchmark):
 
 def test_local_pool(benchmark):
     n = benchmark.pedantic(
-        lambda: _rows(_execute(TASKS, CONFIG, WORKERS, None)), rounds=3
+        lambda: _rows(execute_local(TASKS, CONFIG, WORKERS, None)), rounds=3
     )
     assert n == len(TASKS)
     MEDIANS["local"] = benchmark.stats.stats.median

@@ -11,8 +11,9 @@ from pathlib import Path
 import numpy as np
 
 from . import files
+from .chunks import Task, episode_seed
 from .outcomes import OUTCOMES
-from .runner import Task, episode_seed, run_tasks
+from .runner import run_tasks
 
 JOINT_ACTIONS = ((0, 0), (0, 1), (1, 0), (1, 1))
 

@@ -13,11 +13,12 @@ from pathlib import Path
 
 from . import reproduce, sweeps
 from .calibration import calibrate
+from .chunks import grid
 from .config import SCENARIOS, ConfigError, load_config
 from .iv_policies import IV_POLICIES
 from .methods import get_method, methods
 from .outcomes import OUTCOMES
-from .runner import RunError, grid, run_tasks
+from .runner import RunError, run_tasks
 
 
 class UsageError(Exception):

@@ -1,6 +1,6 @@
 """Run the runner's chunks as Ray tasks, on a local Ray instance or a cluster.
 
-`execute` has the contract of `repro.runner._execute`: it yields finished
+`execute` has the contract of `repro.runner.execute_local`: it yields finished
 chunks (lists of `EpisodeResult`) as they complete, with at most two chunks
 per CPU in flight. A task whose worker dies is retried by Ray up to
 `MAX_RETRIES` times; a chunk that still fails is split into one-episode tasks,
@@ -16,17 +16,17 @@ from collections.abc import Callable, Iterator
 
 import ray
 
-from .config import RunConfig
-from .episode import EpisodeResult
-from .runner import (
+from .chunks import (
     CHUNK_EPISODES,
     RECYCLE_CHUNKS,
     Recorder,
     Task,
-    _chunks,
-    _error_row,
+    chunks,
+    error_row,
     run_chunk,
 )
+from .config import RunConfig
+from .episode import EpisodeResult
 
 MAX_RETRIES = 2  # Ray re-runs a task this often after its worker died
 IN_FLIGHT_PER_CPU = 2  # tasks submitted but not yet collected, per CPU
@@ -70,7 +70,7 @@ def execute(
         limit = IN_FLIGHT_PER_CPU * cpus
         pending: dict[ray.ObjectRef, list[Task]] = {}
         remote = _recording_chunk_task if recorder_factory else _run_chunk_task
-        queue = list(_chunks(tasks, CHUNK_EPISODES))
+        queue = list(chunks(tasks, CHUNK_EPISODES))
         queue.reverse()  # pop() from the end takes chunks in task order
         while queue or pending:
             while queue and len(pending) < limit:
@@ -86,4 +86,4 @@ def execute(
                     if len(chunk) > 1:
                         queue.extend([task] for task in reversed(chunk))
                     else:
-                        yield [_error_row(chunk[0], error)]
+                        yield [error_row(chunk[0], error)]

@@ -31,10 +31,11 @@ import pyarrow.parquet as pq
 
 from . import files, paper
 from .calibration import calibration_matrix, calibration_tasks
+from .chunks import grid
 from .config import SCENARIOS, load_config
 from .methods import get_method
 from .metrics import Z_95
-from .runner import RunError, grid, run_tasks
+from .runner import RunError, run_tasks
 from .sweeps import load_sweep, shipped_sweeps
 
 FULL_EPISODES = 1000  # per cell: 95 % Wilson half-width <= 3.1 points at any rate

@@ -1,9 +1,7 @@
 """Run many episodes: seeded, parallel, resumable, written as they complete.
 
-Seeds form a tree: episode i of a run with root seed r gets the seed drawn from
-`SeedSequence(r).spawn(...)[i]`, the same for every (scenario, method, IV
-policy) cell, so cells share initial conditions episode by episode and no row
-depends on worker count or completion order. Finished chunks are written as
+Tasks and seeds come from `repro.chunks` (no row depends on worker count or
+completion order). Finished chunks are written as
 part files atomically (`parts/part-*.parquet`); `--resume` skips every episode
 already in a part file; at the end the parts are merged into `episodes.parquet`
 and summarised into `summary.json`.
@@ -12,75 +10,25 @@ and summarised into `summary.json`.
 from __future__ import annotations
 
 import concurrent.futures as cf
-import dataclasses
+import contextlib
 import functools
 import hashlib
 import multiprocessing
 import os
 import sys
-import traceback
-from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator
 from pathlib import Path
-
-import numpy as np
 
 from . import files
 from . import table as tables
+from .chunks import CHUNK_EPISODES, RECYCLE_CHUNKS, Recorder, Task, chunks, run_chunk
 from .config import RunConfig
-from .episode import EpisodeResult, Trace, run_episode
+from .episode import EpisodeResult
 from .metrics import summarize
-
-CHUNK_EPISODES = 20  # episodes per worker task: small enough for steady progress
-RECYCLE_CHUNKS = 50  # with recordings, a worker is replaced after this many chunks:
-# rerun-sdk keeps ~1 MB per written recording alive in the writing process
-
-
-@dataclass(frozen=True)
-class Task:
-    """One episode to run."""
-
-    scenario: str
-    method: str
-    iv_policy: str
-    episode: int
-    seed: int
-    forced_actions: tuple[int, int] | None = None
-
-    @property
-    def key(self) -> tuple[str, str, str, int]:
-        return (self.scenario, self.method, self.iv_policy, self.episode)
 
 
 class RunError(RuntimeError):
     """A run that cannot start (for example: results exist and resume was not asked)."""
-
-
-def episode_seed(root_seed: int, episode: int) -> int:
-    """Seed of episode `episode`: the episode-th child of SeedSequence(root_seed)."""
-    child = np.random.SeedSequence(root_seed, spawn_key=(episode,))
-    return int(child.generate_state(1, np.uint64)[0] >> np.uint64(1))
-
-
-def grid(
-    scenarios: Iterable[str],
-    methods: Iterable[str],
-    iv_policies: Iterable[str],
-    episodes: int,
-    root_seed: int,
-) -> list[Task]:
-    """Every (scenario, method, IV policy, episode) task of a run."""
-    seeds = [episode_seed(root_seed, i) for i in range(episodes)]
-    return [
-        Task(scenario, method, iv_policy, i, seeds[i])
-        for scenario in scenarios
-        for method in methods
-        for iv_policy in iv_policies
-        for i in range(episodes)
-    ]
-
-
-Recorder = Callable[[EpisodeResult, Trace], None]
 
 
 def run_tasks(
@@ -138,35 +86,45 @@ def _key(row: EpisodeResult) -> tuple:
 
 
 def _backend(name: str, address: str | None) -> Callable:
-    """The `_execute`-like generator of backend `name`."""
+    """The `execute_local`-like generator of backend `name`."""
     if name == "local":
-        return _execute
+        return execute_local
     if name != "ray":
         raise RunError(f"backend: unknown {name!r}; allowed: local, ray")
+    return functools.partial(_ray().execute, address=address)
+
+
+def _ray():
+    """`repro.ray_backend` (Ray is an optional extra: imported only when asked)."""
     try:
         from . import ray_backend
     except ImportError:
         raise RunError(
             "backend ray: Ray is not installed; pip install 'qgame-driving[ray]'"
         ) from None
-    return functools.partial(ray_backend.execute, address=address)
+    return ray_backend
 
 
-def _chunks(tasks: list[Task], size: int) -> Iterator[list[Task]]:
-    for start in range(0, len(tasks), size):
-        yield tasks[start : start + size]
+@contextlib.contextmanager
+def connected(backend: str, workers: int, address: str | None):
+    """Hold one Ray connection across several runs (nothing for local)."""
+    if backend != "ray":
+        yield
+        return
+    with _ray().session(workers, address):
+        yield
 
 
-def _execute(
+def execute_local(
     tasks: list[Task],
     config: RunConfig,
     workers: int,
     recorder_factory: Callable[[], Recorder | None] | None,
 ) -> Iterator[list[EpisodeResult]]:
     """Yield finished chunks; at most 2 x workers chunks are in flight."""
-    chunks = _chunks(tasks, CHUNK_EPISODES)
+    pieces = chunks(tasks, CHUNK_EPISODES)
     if workers == 1:
-        for chunk in chunks:
+        for chunk in pieces:
             yield run_chunk(config, chunk, recorder_factory)
         return
     context = multiprocessing.get_context("spawn")
@@ -175,67 +133,13 @@ def _execute(
         workers, mp_context=context, max_tasks_per_child=recycle
     ) as pool:
         pending: set[cf.Future] = set()
-        for chunk in chunks:
+        for chunk in pieces:
             pending.add(pool.submit(run_chunk, config, chunk, recorder_factory))
             if len(pending) >= 2 * workers:
                 finished, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
                 yield from (future.result() for future in finished)
         for future in cf.as_completed(pending):
             yield future.result()
-
-
-def run_chunk(
-    config: RunConfig,
-    tasks: list[Task],
-    recorder_factory: Callable[[], Recorder | None] | None = None,
-) -> list[EpisodeResult]:
-    """Run a chunk of episodes in this process; an episode that raises is recorded."""
-    recorder = recorder_factory() if recorder_factory else None
-    rows = []
-    for task in tasks:
-        trace = Trace() if recorder else None
-        try:
-            row = run_episode(
-                config,
-                task.scenario,
-                task.method,
-                task.iv_policy,
-                task.seed,
-                task.episode,
-                forced_actions=task.forced_actions,
-                trace=trace,
-            )
-        except Exception as error:  # recorded, the run goes on
-            row = _error_row(task, error)
-        else:
-            if recorder:
-                recorder(row, trace)
-        rows.append(row)
-    return rows
-
-
-def _error_row(task: Task, error: Exception) -> EpisodeResult:
-    last = traceback.extract_tb(error.__traceback__)[-1]
-    message = (
-        f"{type(error).__name__}: {error} ({Path(last.filename).name}:{last.lineno})"
-    )
-    nan = float("nan")
-    values = {
-        f.name: (nan if f.type == "float" else -1 if f.type == "int" else "")
-        for f in dataclasses.fields(EpisodeResult)
-    }
-    values.update(
-        scenario=task.scenario,
-        method=task.method,
-        iv_policy=task.iv_policy,
-        episode=task.episode,
-        seed=task.seed,
-        outcome="error",
-        violation=False,
-        n_decisions=0,
-        error=message,
-    )
-    return EpisodeResult(**values)
 
 
 class _progress_bar:

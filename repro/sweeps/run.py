@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import hashlib
 import io
@@ -16,8 +15,9 @@ import pyarrow.parquet as pq
 
 from .. import files
 from .. import table as tables
+from ..chunks import grid
 from ..metrics import summarize
-from ..runner import RunError, grid, run_tasks
+from ..runner import RunError, connected, run_tasks
 from .spec import PARAM, SUMMARY_KEYS, Cell, Sweep, hashable, point_config
 
 
@@ -47,7 +47,7 @@ def run_sweep(
     workers = workers or os.cpu_count() or 1
     out_dir.mkdir(parents=True, exist_ok=True)
     files.write_json(spec_path, sweep.raw)
-    with _connected(backend, workers, address):
+    with connected(backend, workers, address):
         for overrides, members in groups.items():
             tasks = grid(
                 _unique(c.scenario for c in members),
@@ -137,22 +137,6 @@ def _run_dir(out_dir: Path, overrides: tuple) -> Path:
 
 def _unique(values) -> list:
     return list(dict.fromkeys(values))
-
-
-@contextlib.contextmanager
-def _connected(backend: str, workers: int, address: str | None):
-    """One Ray connection for every run of the sweep (nothing for local)."""
-    if backend != "ray":
-        yield
-        return
-    try:
-        from . import ray_backend
-    except ImportError:
-        raise RunError(
-            "backend ray: Ray is not installed; pip install 'qgame-driving[ray]'"
-        ) from None
-    with ray_backend.session(workers, address):
-        yield
 
 
 def _write_csv(records: list[dict], path: Path) -> None:

@@ -7,8 +7,9 @@ import pyarrow.parquet as pq
 import pytest
 
 from repro import ray_backend, sweeps, table
+from repro.chunks import grid, run_chunk
 from repro.config import load_config
-from repro.runner import RunError, grid, run_chunk, run_tasks
+from repro.runner import RunError, run_tasks
 
 CONFIG = load_config()
 TASKS = grid(["merging", "roundabout"], ["cg-ms", "qg-g4"], ["uniform"], 6, 3)

@@ -25,9 +25,10 @@ import qgame
 from qgame.models import QGG4, Preset
 from repro import methods as repro_methods
 from repro.calibration import calibration_tasks
+from repro.chunks import grid
 from repro.config import SCENARIOS, config_from_dict
 from repro.reproduce import paper_cells
-from repro.runner import grid, run_tasks
+from repro.runner import run_tasks
 
 FRESH_SEED = 1
 FRESH_EPISODES = 60

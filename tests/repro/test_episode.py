@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
+from repro.chunks import episode_seed
 from repro.config import config_from_dict, load_config
 from repro.episode import EpisodeResult, Trace, run_episode
-from repro.runner import episode_seed
 from repro.scenarios import SCENARIO_CLASSES
 
 CONFIG = load_config()

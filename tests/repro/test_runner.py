@@ -9,8 +9,9 @@ import time
 import pyarrow.parquet as pq
 import pytest
 
+from repro.chunks import Task, episode_seed, grid
 from repro.config import load_config
-from repro.runner import Task, episode_seed, grid, run_tasks
+from repro.runner import run_tasks
 
 CONFIG = load_config()
 
