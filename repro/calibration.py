@@ -12,6 +12,7 @@ import numpy as np
 
 from . import files
 from .chunks import Task, episode_seed
+from .metrics import CellResult
 from .outcomes import OUTCOMES
 from .runner import run_tasks
 
@@ -31,21 +32,21 @@ def calibration_tasks(
     ]
 
 
-def calibration_matrix(summary: list[dict]) -> dict:
+def calibration_matrix(summary: list[CellResult]) -> dict:
     """{scenario: {"s00": {"episodes", counts and P(outcome) per outcome}}}."""
     result: dict[str, dict] = {}
     for record in summary:
-        n = record["episodes"]
+        n = record.episodes
         counts = {
-            "collision": record["collisions"],
-            "success": record["successes"],
-            "failure": record["failures"],
+            "collision": record.collisions,
+            "success": record.successes,
+            "failure": record.failures,
         }
         cell = {"episodes": n, **counts}
         cell.update(
             {f"p_{name}": counts[name] / n if n else float("nan") for name in OUTCOMES}
         )
-        result.setdefault(record["scenario"], {})[record["method"]] = cell
+        result.setdefault(record.scenario, {})[record.method] = cell
     return result
 
 

@@ -17,6 +17,7 @@ from .chunks import grid
 from .config import SCENARIOS, ConfigError, load_config
 from .iv_policies import IV_POLICIES
 from .methods import get_method, methods
+from .metrics import CellResult
 from .outcomes import OUTCOMES
 from .runner import RunError, run_tasks
 
@@ -157,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
         if recorder:
             run_rrd = record_run(
                 args.rrd_dir / run_name / "run.rrd",
-                summary,
+                [r.to_dict() for r in summary],
                 run=run_name,
                 config=config,
             )
@@ -173,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"wrote .rrd files under {args.rrd_dir / run_name} (run-level: {run_rrd})"
         )
-    errors = sum(record["errors"] for record in summary)
+    errors = sum(record.errors for record in summary)
     if errors:
         print(
             f"error: {errors} episodes raised; see the 'error' column", file=sys.stderr
@@ -219,16 +220,16 @@ def _check_writable(option: str, directory: Path) -> None:
 ROW = "{:11s} {:12s} {:9s} {:>6} {:>7} {:>7} {:>6}"
 
 
-def _print_summary(summary: list[dict]) -> None:
+def _print_summary(summary: list[CellResult]) -> None:
     print(ROW.format("scenario", "method", "iv", "n", "CR", "SR", "HD m"))
     for r in summary:
-        cr, sr, hd = r["collision_rate"], r["success_rate"], r["mean_headway_m"]
+        cr, sr, hd = r.collision_rate, r.success_rate, r.mean_headway_m
         print(
             ROW.format(
-                r["scenario"],
-                r["method"],
-                r["iv_policy"],
-                r["episodes"],
+                r.scenario,
+                r.method,
+                r.iv_policy,
+                r.episodes,
                 f"{cr:.1%}",
                 f"{sr:.1%}",
                 f"{hd:.2f}",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import pyarrow as pa
@@ -29,40 +30,65 @@ def wilson_interval(
     return (low, high)
 
 
-def summarize(table: pa.Table) -> list[dict]:
-    """One record per (scenario, method, iv_policy), in first-appearance order.
+@dataclass(frozen=True)
+class CellResult:
+    """The results of one cell (scenario, method, IV policy): a `summary.json` record.
 
     Rates are fractions in [0, 1] over the episodes that ran without error;
-    intervals are 95 % Wilson intervals as [low, high].
+    intervals are 95 % Wilson intervals (low, high).
     """
+
+    scenario: str
+    method: str
+    iv_policy: str
+    episodes: int  # without error
+    errors: int
+    collisions: int
+    successes: int
+    failures: int
+    collision_rate: float
+    collision_rate_ci: tuple[float, float]
+    success_rate: float
+    success_rate_ci: tuple[float, float]
+    mean_headway_m: float
+
+    def to_dict(self) -> dict:
+        """A JSON-ready copy (intervals as lists)."""
+        return {
+            k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()
+        }
+
+
+def summarize(table: pa.Table) -> list[CellResult]:
+    """One result per (scenario, method, iv_policy), in first-appearance order."""
     rows = table.to_pylist()
     groups: dict[tuple[str, str, str], list[dict]] = {}
     for row in rows:
         groups.setdefault(
             (row["scenario"], row["method"], row["iv_policy"]), []
         ).append(row)
-    records = []
+    results = []
     for (scenario, method, iv_policy), members in groups.items():
         ok = [r for r in members if not r["error"]]
         n = len(ok)
         collisions = sum(r["outcome"] == "collision" for r in ok)
         successes = sum(r["outcome"] == "success" for r in ok)
         headways = [r["headway_m"] for r in ok if not math.isnan(r["headway_m"])]
-        records.append(
-            {
-                "scenario": scenario,
-                "method": method,
-                "iv_policy": iv_policy,
-                "episodes": n,
-                "errors": len(members) - n,
-                "collisions": collisions,
-                "successes": successes,
-                "failures": n - collisions - successes,
-                "collision_rate": collisions / n if n else math.nan,
-                "success_rate": successes / n if n else math.nan,
-                "collision_rate_ci": list(wilson_interval(collisions, n)),
-                "success_rate_ci": list(wilson_interval(successes, n)),
-                "mean_headway_m": float(np.mean(headways)) if headways else math.nan,
-            }
+        results.append(
+            CellResult(
+                scenario=scenario,
+                method=method,
+                iv_policy=iv_policy,
+                episodes=n,
+                errors=len(members) - n,
+                collisions=collisions,
+                successes=successes,
+                failures=n - collisions - successes,
+                collision_rate=collisions / n if n else math.nan,
+                collision_rate_ci=wilson_interval(collisions, n),
+                success_rate=successes / n if n else math.nan,
+                success_rate_ci=wilson_interval(successes, n),
+                mean_headway_m=float(np.mean(headways)) if headways else math.nan,
+            )
         )
-    return records
+    return results

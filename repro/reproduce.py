@@ -34,7 +34,7 @@ from .calibration import calibration_matrix, calibration_tasks
 from .chunks import grid
 from .config import SCENARIOS, load_config
 from .methods import get_method
-from .metrics import Z_95
+from .metrics import Z_95, CellResult
 from .runner import RunError, run_tasks
 from .sweeps import load_sweep, shipped_sweeps
 
@@ -150,7 +150,7 @@ def run(settings: Settings, *, progress: bool | None = None) -> dict:
         progress=progress,
         recorder_factory=recorder,
     )
-    calibration = calibration_matrix([r for r in summary if r["iv_policy"] == "forced"])
+    calibration = calibration_matrix([r for r in summary if r.iv_policy == "forced"])
     files.write_json(out / "calibration.json", calibration)
     episodes = pq.read_table(out / "episodes" / "episodes.parquet").to_pylist()
     rows = table_rows(cells, summary, episodes, calibration)
@@ -199,12 +199,12 @@ def _check_resumable(out: Path, settings: Settings, config) -> None:
 
 def table_rows(
     cells: list[Cell],
-    summary: list[dict],
+    summary: list[CellResult],
     episodes: list[dict],
     calibration: dict,
 ) -> list[dict]:
     """One record per cell: our rates with intervals, the paper's values, flags."""
-    by_cell = {(r["scenario"], r["method"], r["iv_policy"]): r for r in summary}
+    by_cell = {(r.scenario, r.method, r.iv_policy): r for r in summary}
     grouped: dict[tuple, list[dict]] = {}
     for e in episodes:
         grouped.setdefault((e["scenario"], e["method"], e["iv_policy"]), []).append(e)
@@ -223,13 +223,13 @@ def table_rows(
             "paper_cr": ref.collision_rate if ref else None,
             "paper_sr": ref.success_rate if ref else None,
             "paper_hd_m": ref.mean_headway_m if ref else None,
-            "episodes": rec["episodes"],
-            "errors": rec["errors"],
-            "cr": rec["collision_rate"],
-            "cr_ci": rec["collision_rate_ci"],
-            "sr": rec["success_rate"],
-            "sr_ci": rec["success_rate_ci"],
-            "hd_m": rec["mean_headway_m"],
+            "episodes": rec.episodes,
+            "errors": rec.errors,
+            "cr": rec.collision_rate,
+            "cr_ci": list(rec.collision_rate_ci),
+            "sr": rec.success_rate,
+            "sr_ci": list(rec.success_rate_ci),
+            "hd_m": rec.mean_headway_m,
             "hd_ci": _mean_interval([e["headway_m"] for e in members]),
             "ev_first": _share(members, "ev_action", 0),
             "predicted_cr": predicted_collision_rate(members, calibration),
@@ -532,7 +532,7 @@ def _manifest(settings, config, started, tasks, summary, run_rrd) -> dict:
         "ended": _iso(ended),
         "wall_time_s": round(ended - started, 1),
         "episodes": len(tasks),
-        "episode_errors": sum(r["errors"] for r in summary),
+        "episode_errors": sum(r.errors for r in summary),
         "rrd": {
             "mode": settings.rrd,
             "run_rrd": run_rrd,

@@ -24,7 +24,7 @@ from . import table as tables
 from .chunks import CHUNK_EPISODES, RECYCLE_CHUNKS, Recorder, Task, chunks, run_chunk
 from .config import RunConfig
 from .episode import EpisodeResult
-from .metrics import summarize
+from .metrics import CellResult, summarize
 
 
 class RunError(RuntimeError):
@@ -42,7 +42,7 @@ def run_tasks(
     recorder_factory: Callable[[], Recorder | None] | None = None,
     backend: str = "local",
     address: str | None = None,
-) -> list[dict]:
+) -> list[CellResult]:
     """Run `tasks` into `out_dir`; return the summary records (also in summary.json).
 
     `backend` is "local" (a process pool) or "ray" (`repro.ray_backend`, on the
@@ -72,7 +72,7 @@ def run_tasks(
     episodes = tables.sort_rows(merged.filter(mask))
     files.write_parquet(out_dir / "episodes.parquet", episodes)
     summary = summarize(episodes)
-    files.write_json(out_dir / "summary.json", summary)
+    files.write_json(out_dir / "summary.json", [r.to_dict() for r in summary])
     return summary
 
 

@@ -106,9 +106,9 @@ def cell_records(sweep: Sweep, table: pa.Table) -> list[dict]:
         mask = np.ones(table.num_rows, dtype=bool)
         for key, value in overrides:
             mask &= np.array([v == value for v in _column(table, key)])
-        for record in summarize(table.filter(pa.array(mask))):
-            key = (overrides, record["scenario"], record["method"], record["iv_policy"])
-            summaries[key] = record
+        for result in summarize(table.filter(pa.array(mask))):
+            key = (overrides, result.scenario, result.method, result.iv_policy)
+            summaries[key] = result.to_dict()
     records = []
     for cell in sweep.cells():
         record = summaries[(cell.overrides, cell.scenario, cell.method, cell.iv_policy)]

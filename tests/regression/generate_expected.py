@@ -30,8 +30,8 @@ def main(argv: list[str]) -> None:
     seeds = {(r["episode"], r["seed"]) for r in rows}
     manifest = json.loads((path.parents[1] / "manifest.json").read_text())
     cells = [
-        {k: r[k] for k in ("scenario", "method", "iv_policy", "episodes")}
-        | {"collisions": r["collisions"], "successes": r["successes"]}
+        {k: getattr(r, k) for k in ("scenario", "method", "iv_policy", "episodes")}
+        | {"collisions": r.collisions, "successes": r.successes}
         for r in summarize(pa.Table.from_pylist(rows, schema=table.schema))
     ]
     data = {

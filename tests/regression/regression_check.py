@@ -45,13 +45,14 @@ def load_expected(path: Path = EXPECTED_PATH) -> dict:
     return json.loads(path.read_text())
 
 
-def counts(summary: list[dict]) -> dict[tuple[str, str, str], dict]:
-    """Summary records keyed by cell, reduced to episodes and outcome counts."""
+def counts(summary) -> dict[tuple[str, str, str], dict]:
+    """Cell results (`repro.metrics.CellResult`) keyed by cell, reduced to
+    episodes and outcome counts."""
     return {
-        (r["scenario"], r["method"], r["iv_policy"]): {
-            "episodes": r["episodes"],
-            "collisions": r["collisions"],
-            "successes": r["successes"],
+        (r.scenario, r.method, r.iv_policy): {
+            "episodes": r.episodes,
+            "collisions": r.collisions,
+            "successes": r.successes,
         }
         for r in summary
     }

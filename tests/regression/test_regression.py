@@ -71,7 +71,7 @@ def test_expected_file_covers_every_cell(expected):
 
 def test_fresh_run_has_no_errors(fresh):
     summary, _ = fresh
-    assert sum(r["errors"] for r in summary) == 0
+    assert sum(r.errors for r in summary) == 0
 
 
 def test_fresh_rates_agree_with_expected(fresh, expected):

@@ -1,5 +1,6 @@
 """The runner: seeding tree, worker-count independence, resume, error rows."""
 
+import json
 import os
 import signal
 import subprocess
@@ -51,10 +52,12 @@ def test_summary_counts_match_the_table(tmp_path):
     tasks = grid(["merging"], ["qg-u1-1"], ["uniform"], 20, 0)
     (record,) = run_tasks(tasks, CONFIG, tmp_path, workers=1)
     rows = _table(tmp_path).to_pylist()
-    assert record["episodes"] == 20
-    assert record["collisions"] == sum(r["outcome"] == "collision" for r in rows)
-    low, high = record["collision_rate_ci"]
-    assert low <= record["collision_rate"] <= high
+    assert record.episodes == 20
+    assert record.collisions == sum(r["outcome"] == "collision" for r in rows)
+    low, high = record.collision_rate_ci
+    assert low <= record.collision_rate <= high
+    (written,) = json.loads((tmp_path / "summary.json").read_text())
+    assert written == record.to_dict()
 
 
 def test_existing_results_need_resume(tmp_path):
@@ -68,9 +71,9 @@ def test_an_episode_that_raises_is_recorded_and_the_run_goes_on(tmp_path):
     tasks = [Task("merging", "no-such-method", "uniform", 0, 1)]
     tasks += grid(["merging"], ["cg-epd"], ["uniform"], 2, 0)
     summary = run_tasks(tasks, CONFIG, tmp_path, workers=1)
-    by_method = {r["method"]: r for r in summary}
-    assert by_method["no-such-method"]["errors"] == 1
-    assert by_method["cg-epd"]["episodes"] == 2
+    by_method = {r.method: r for r in summary}
+    assert by_method["no-such-method"].errors == 1
+    assert by_method["cg-epd"].episodes == 2
     (bad,) = [r for r in _table(tmp_path).to_pylist() if r["error"]]
     assert "no-such-method" in bad["error"] and bad["outcome"] == "error"
 
