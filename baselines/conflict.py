@@ -1,55 +1,27 @@
 """Where the EV and the IV stand relative to the point where their paths meet.
 
-Both scenarios reduce to one question: who reaches the conflict point first,
-and by how much. In merging the two paths run side by side along x, so the
-IV's lead is the difference of x; in the roundabout it is the difference of
-arc lengths past the entry (`Roundabout.ring_progress_m`). These helpers read
-the scene; they never change it.
+Every scenario reduces to one question: who reaches the conflict point first,
+and by how much. The scenario gives each vehicle's position along its path,
+0 at the conflict point (`Scenario.path_m`), so the IV's lead is the
+difference of the two. These helpers read the scene; they never change it.
 """
 
 from __future__ import annotations
 
 import math
 
-from repro.scenarios import Merging, Roundabout, Scene
+from repro.scenarios import Scene
 from repro.vehicles import YieldTo
 
-from .drivers import LENGTH_M, Pair
+from .drivers import Pair
 
-GO, YIELD = 0, 1  # merging: Merge / Not Merge; roundabout: Accelerate / Decelerate
-
-
-def along_path_m(scene: Scene, vehicle) -> float:
-    """Position along the shared path [m], increasing in the direction of travel."""
-    if isinstance(scene.scenario, Roundabout):
-        return float(scene.scenario.ring_progress_m(vehicle))
-    return float(vehicle.position[0])
+GO, YIELD = 0, 1  # each scenario's first (go) and second (yield) EV action
 
 
 def iv_lead_m(scene: Scene) -> float:
     """Signed centre distance by which the IV leads the EV on the shared path [m]."""
-    lead = along_path_m(scene, scene.iv) - along_path_m(scene, scene.ev)
+    lead = scene.scenario.path_m(scene.iv) - scene.scenario.path_m(scene.ev)
     return lead if math.isfinite(lead) else math.copysign(1e6, lead)
-
-
-def on_shared_path(scene: Scene, vehicle) -> bool:
-    """Whether `vehicle` is on (or changing into) the IV's path."""
-    if isinstance(scene.scenario, Merging):
-        return Merging.on_main(vehicle) or vehicle.target_lane_index == Merging.MAIN
-    return along_path_m(scene, vehicle) > -LENGTH_M
-
-
-def committed(scene: Scene, commit_deceleration_mps2: float) -> bool:
-    """Whether the EV can no longer take back its manoeuvre.
-
-    Merging: its lane change has begun. Roundabout: it could not stop before the
-    conflict point braking at `commit_deceleration_mps2`.
-    """
-    ev = scene.ev
-    if isinstance(scene.scenario, Merging):
-        return on_shared_path(scene, ev)
-    to_conflict_m = -along_path_m(scene, ev)
-    return to_conflict_m < ev.speed**2 / (2.0 * commit_deceleration_mps2)
 
 
 def current_action(scene: Scene) -> int:
@@ -66,7 +38,7 @@ def pair(scene: Scene) -> Pair:
     return Pair(
         gap_m=iv_lead_m(scene),
         ev_speed_mps=float(scene.ev.speed),
-        ev_desired_mps=float(scene.initial["ev_v0_mps"]),
+        ev_desired_mps=float(scene.initial.ev_v0_mps),
         iv_speed_mps=float(scene.iv.speed),
         iv_desired_mps=max(float(scene.iv.speed), 0.1),
     )

@@ -26,17 +26,10 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from repro.policy import Decision, Traits
-from repro.scenarios import Merging, Roundabout, Scene
+from repro.scenarios import Scene
 from repro.vehicles import Hold, YieldTo
 
-from .conflict import (
-    GO,
-    YIELD,
-    along_path_m,
-    committed,
-    current_action,
-    on_shared_path,
-)
+from .conflict import GO, YIELD, current_action
 from .drivers import LENGTH_M
 
 RESOURCES = ("safety", "comfort", "objective", "lane", "energy")
@@ -110,27 +103,15 @@ def predict(scene: Scene, action: int, params: CorMpParameters) -> Prediction:
 
 def _row(scene: Scene) -> tuple:
     ev = scene.ev
-    if isinstance(scene.scenario, Merging):
-        lane = scene.road.network.get_lane(Merging.MAIN)
-        offset = abs(lane.local_coordinates(ev.position)[1])
-    else:
-        offset = 0.0  # the roundabout EV's route is its a-priori lane
+    offset = scene.scenario.lane_offset_m(ev)
     return (
-        along_path_m(scene, ev),
+        scene.scenario.path_m(ev),
         float(ev.speed),
         float(ev.heading),
         float(offset),
-        along_path_m(scene, scene.iv),
-        on_shared_path(scene, ev),
+        scene.scenario.path_m(scene.iv),
+        scene.scenario.on_shared_path(ev),
     )
-
-
-def goal_m(scene: Scene) -> float:
-    """Along-path position at which the maneuver is complete [m]."""
-    config = scene.scenario.config
-    if isinstance(scene.scenario, Roundabout):
-        return config.success_ring_distance_m
-    return config.success_past_x_m
 
 
 def resource_changes(
@@ -152,7 +133,7 @@ def resource_changes(
     """
     p = prediction
     dt = params.step_s
-    v0 = float(scene.initial["ev_v0_mps"])
+    v0 = float(scene.initial.ev_v0_mps)
     safety = _safety_levels(p, params)
     safety_now = safety[0]
     safety_min = 0.0 if p.crashed else float(safety.min())
@@ -165,7 +146,7 @@ def resource_changes(
     comfort = 1.0 - min(peak / params.comfort_acceleration_mps2, 1.0)
 
     horizon_s = float(p.time_s[-1]) if p.time_s.size > 1 else dt
-    goal = goal_m(scene)
+    goal = scene.scenario.goal_m
     advance = min(p.ev_path_m[-1], goal) - min(p.ev_path_m[0], goal)
     status_quo = min(p.ev_speed_mps[0] * horizon_s, goal - min(p.ev_path_m[0], goal))
     objective = float(np.clip((advance - status_quo) / (v0 * horizon_s), -1.0, 1.0))
@@ -218,7 +199,7 @@ class CorMpPolicy:
 
     def decide(self, scene, rng: np.random.Generator) -> Decision:
         current = current_action(scene)
-        if committed(scene, self.parameters.commit_deceleration_mps2):
+        if scene.scenario.committed(scene, self.parameters.commit_deceleration_mps2):
             return Decision(current, detail={"committed": True})
         mu = {}
         for action in (GO, YIELD):

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from repro.policy import Decision
 from repro.scenarios import Scene
 
-from .conflict import GO, YIELD, committed, current_action, pair
+from .conflict import GO, YIELD, current_action, pair
 from .drivers import Pair
 
 
@@ -24,7 +24,7 @@ def decide_gap(
     current = current_action(scene)
     mapped = pair(scene)
     detail = {"iv_lead_m": mapped.gap_m}
-    if committed(scene, commit_deceleration_mps2):
+    if scene.scenario.committed(scene, commit_deceleration_mps2):
         return Decision(current, detail={**detail, "committed": True})
     if current == YIELD and mapped.gap_m >= 0.0:
         return Decision(YIELD, detail=detail)

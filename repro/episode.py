@@ -20,7 +20,7 @@ from .iv_policies import REACTIVE_ACTION, iv_action
 from .methods import get_method
 from .outcomes import classify
 from .policy import Decision
-from .scenarios import SCENARIO_CLASSES, Scene
+from .scenarios import Scene, get_scenario
 
 OFF_ROAD_MARGIN_M = 1.0  # violation: EV centre this far outside its closest lane
 STOPPED_MPS = 0.5  # the EV counts as stopped below this speed
@@ -109,7 +109,7 @@ def run_episode(
     (the calibration of `repro.calibration`); `method` is then only a label.
     """
     protocol = config.protocol
-    world = SCENARIO_CLASSES[scenario](config.scenario(scenario))
+    world = get_scenario(scenario, config)
     policy = None if forced_actions else get_method(method)
     init_ss, road_ss, ev_ss, iv_ss = np.random.SeedSequence(seed).spawn(4)
     ev_rng, iv_rng = np.random.default_rng(ev_ss), np.random.default_rng(iv_ss)
@@ -145,7 +145,7 @@ def run_episode(
         t = step * dt
         if t >= next_decision_s - 1e-9:
             scene.extras["iv_window_acceleration_mps2"] = (
-                scene.iv.speed - initial["iv_v0_mps"]
+                scene.iv.speed - initial.iv_v0_mps
             ) / window_s
             if forced_actions:
                 decision = Decision(forced_actions[0])
@@ -215,7 +215,7 @@ def run_episode(
         violation=violation,
         headway_m=float(np.mean(distances)) if distances else math.nan,
         sim_time_s=(step + 1) * dt,
-        **{key: float(value) for key, value in initial.items()},
+        **{key: float(value) for key, value in dataclasses.asdict(initial).items()},
     )
 
 

@@ -1,4 +1,4 @@
-"""The paper's reported numbers, as data (its results table and the text's figures).
+"""The paper's reported numbers, as data (its results table, Table III).
 
 Rates are fractions in [0, 1]; headway is in metres; `None` marks a cell the
 paper leaves empty ("-"). Keys are (scenario, method) with the project's
@@ -48,6 +48,7 @@ tests that treat the paper's rates as samples are as lenient as that reading all
 
 SCENARIO_METHODS = {
     scenario: [method for s, method in RESULTS if s == scenario]
-    for scenario in ("merging", "roundabout")
+    for scenario in dict.fromkeys(s for s, _ in RESULTS)
 }
-"""The methods the paper reports per scenario, in its table's order."""
+"""The methods the paper reports per scenario, in its table's order (a scenario
+the paper does not evaluate has no entry)."""

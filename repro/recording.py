@@ -31,7 +31,7 @@ from highway_env.vehicle.kinematics import Vehicle
 from . import files
 from .config import RunConfig
 from .episode import EpisodeResult, Trace
-from .scenarios import SCENARIO_CLASSES, Merging, Scenario
+from .scenarios import SCENARIO_CLASSES, Scenario, get_scenario
 
 APPLICATION_ID = "qgame-driving"
 NAMESPACE = uuid.UUID("5b0c6d0e-3f57-4d0a-9d55-0f4f1c2a7e11")  # of recording ids
@@ -58,10 +58,6 @@ SERIES_COLOURS = (
     (150, 200, 250),
     (230, 230, 230),
 )
-VIEW_BOUNDS_M = {  # the road view's initial (x, y) ranges
-    "merging": ((130.0, 390.0), (-8.0, 24.0)),
-    "roundabout": ((-55.0, 55.0), (-45.0, 70.0)),
-}
 MARGINAL_ABSCISSA = (5.0, 6.0)  # the EV's marginal is drawn right of s00..s11
 TRAJECTORY_EVERY = 3  # the static trajectories keep every third step
 LEVELS = {"INFO": rr.TextLogLevel.INFO, "WARN": rr.TextLogLevel.WARN}
@@ -106,7 +102,7 @@ def record_episode(
     `trace` is the one `run_episode` filled for `result`. Raises
     `RecordingError` if `path` cannot be written.
     """
-    scenario = SCENARIO_CLASSES[scenario_name](config.scenario(scenario_name))
+    scenario = get_scenario(scenario_name, config)
     rec = _stream(recording_id(result))
 
     dt = 1.0 / config.protocol.simulation_frequency_hz
@@ -207,7 +203,7 @@ def record_run(
 
 def episode_blueprint(scenario_name: str) -> rrb.Blueprint:
     """The default layout: the road on top; decision bars, time series, text log."""
-    x_range, y_range = VIEW_BOUNDS_M[scenario_name]
+    x_range, y_range = SCENARIO_CLASSES[scenario_name].view_bounds_m
     return rrb.Blueprint(
         rrb.Vertical(
             rrb.Spatial2DView(
@@ -302,14 +298,13 @@ def box_outlines(states: np.ndarray) -> np.ndarray:
 @functools.cache
 def _road_archetype(scenario_name: str) -> rr.LineStrips2D:
     """The road's lines and obstacle outline, converted once per scenario."""
-    scenario = SCENARIO_CLASSES[scenario_name](RunConfig().scenario(scenario_name))
+    scenario = get_scenario(scenario_name, RunConfig())
     solid, dashes = road_lines(scenario)
     strips = solid + dashes
     colours = [LINE_COLOUR] * len(strips)
     radii = [0.15] * len(solid) + [0.1] * len(dashes)
-    if isinstance(scenario, Merging):
-        end = scenario.network.get_lane(Merging.RAMP).end
-        strips.append(box_outlines(np.array([[end[0], end[1], 0.0]]))[0])
+    for x, y in scenario.obstacle_positions():
+        strips.append(box_outlines(np.array([[x, y, 0.0]]))[0])
         colours.append(OBSTACLE_COLOUR)
         radii.append(0.3)
     return rr.LineStrips2D(strips, colors=colours, radii=radii, draw_order=1.0)

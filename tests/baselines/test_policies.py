@@ -9,10 +9,12 @@ import pytest
 from baselines import CorMpParameters, CorMpPolicy, IdmPolicy, MobilPolicy
 from baselines.conflict import GO, YIELD, iv_lead_m
 from baselines.cor_mp import predict, profit, resource_changes, value
-from repro.config import MergingConfig, RoundaboutConfig, RunConfig
+from repro.config import RunConfig
 from repro.episode import run_episode
 from repro.methods import get_method
-from repro.scenarios import Merging, Roundabout
+from repro.scenarios import Initial
+from repro.scenarios.merging import Merging, MergingConfig
+from repro.scenarios.roundabout import Roundabout, RoundaboutConfig
 
 POLICIES = (IdmPolicy(), MobilPolicy(), CorMpPolicy())
 NAMES = [policy.name for policy in POLICIES]
@@ -20,24 +22,12 @@ RNG = np.random.default_rng(0)
 
 
 def merging_scene(iv_x_m: float, iv_v_mps: float = 18.0):
-    initial = {
-        "ev_start_m": 200.0,
-        "ev_v0_mps": 16.0,
-        "iv_start_m": iv_x_m,
-        "iv_v0_mps": iv_v_mps,
-        "conflict_offset_m": 0.0,
-    }
+    initial = Initial(200.0, 16.0, iv_x_m, iv_v_mps, 0.0)
     return Merging(MergingConfig()).build(initial, np.random.RandomState(0))
 
 
 def roundabout_scene(iv_upstream_m: float):
-    initial = {
-        "ev_start_m": 20.0,
-        "ev_v0_mps": 10.0,
-        "iv_start_m": iv_upstream_m,
-        "iv_v0_mps": 10.0,
-        "conflict_offset_m": 0.0,
-    }
+    initial = Initial(20.0, 10.0, iv_upstream_m, 10.0, 0.0)
     return Roundabout(RoundaboutConfig()).build(initial, np.random.RandomState(0))
 
 

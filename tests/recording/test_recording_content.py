@@ -12,7 +12,7 @@ from highway_env.road.lane import LineType
 from repro import recording
 from repro.config import Protocol, RunConfig
 from repro.episode import Trace, run_episode
-from repro.scenarios import SCENARIO_CLASSES
+from repro.scenarios import get_scenario
 
 
 def _row(result) -> dict:
@@ -121,7 +121,7 @@ def test_receding_protocol_logs_one_distribution_per_decision(tmp_path):
 
 @pytest.mark.parametrize("scenario", ["merging", "roundabout"])
 def test_road_lines_follow_the_lane_line_types(scenario):
-    world = SCENARIO_CLASSES[scenario](RunConfig().scenario(scenario))
+    world = get_scenario(scenario, RunConfig())
     solid, dashes = recording.road_lines(world)
     lanes = [
         lane

@@ -4,14 +4,9 @@ import typing
 
 import pytest
 
-from repro.config import (
-    ConfigError,
-    MergingConfig,
-    Range,
-    RoundaboutConfig,
-    config_from_dict,
-    load_config,
-)
+from repro.config import ConfigError, config_from_dict, load_config
+from repro.scenarios import SCENARIO_CLASSES
+from repro.schema import Range
 
 
 def test_shipped_default_equals_dataclass_defaults():
@@ -40,7 +35,7 @@ def test_bad_config_names_the_key(raw, key):
 
 def test_valid_override_is_taken():
     config = config_from_dict({"merging": {"ev_speed_mps": [15, 15]}})
-    assert config.merging.ev_speed_mps == (15.0, 15.0)
+    assert config.scenario("merging").ev_speed_mps == (15.0, 15.0)
 
 
 def test_missing_and_invalid_files(tmp_path):
@@ -56,11 +51,8 @@ def test_missing_and_invalid_files(tmp_path):
     ("section", "name"),
     [
         (section, name)
-        for section, cls in (
-            ("merging", MergingConfig),
-            ("roundabout", RoundaboutConfig),
-        )
-        for name, hint in typing.get_type_hints(cls).items()
+        for section, scenario in SCENARIO_CLASSES.items()
+        for name, hint in typing.get_type_hints(scenario.Config).items()
         if hint == Range
     ],
 )

@@ -9,7 +9,7 @@ import pytest
 from repro.chunks import episode_seed
 from repro.config import config_from_dict, load_config
 from repro.episode import EpisodeResult, Trace, run_episode
-from repro.scenarios import SCENARIO_CLASSES
+from repro.scenarios import get_scenario
 
 CONFIG = load_config()
 SEEDS = [episode_seed(7, i) for i in range(12)]
@@ -101,7 +101,7 @@ def test_trace_follows_the_simulation():
 
 @pytest.mark.parametrize("scenario", ["merging", "roundabout"])
 def test_background_traffic_switch_adds_idm_vehicles(scenario):
-    world = SCENARIO_CLASSES[scenario](CONFIG.scenario(scenario))
+    world = get_scenario(scenario, CONFIG)
     initial = world.sample_initial(np.random.default_rng(0), 1.0)
     scene = world.build(initial, np.random.RandomState(0), background=3)
     assert len(scene.road.vehicles) == 5

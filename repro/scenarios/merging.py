@@ -1,0 +1,184 @@
+"""Merging (paper Fig. 4b, Table II): the EV on highway-env's merge ramp, the IV
+in the right main lane. Actions: EV Merge / Not Merge; IV Accelerate / Decelerate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from highway_env.envs.merge_env import MergeEnv
+from highway_env.road.road import Road
+from highway_env.vehicle.objects import Obstacle
+
+import qgame
+
+from ..schema import ConfigError, Range, check_ranges
+from ..vehicles import Hold, YieldTo
+from .base import (
+    LENGTH_M,
+    Initial,
+    Scenario,
+    Scene,
+    add_background,
+    place,
+    travel_m,
+)
+
+
+@dataclass(frozen=True)
+class MergingConfig:
+    """Initial-condition ranges and action behaviours of the merging scenario."""
+
+    ev_start_x_m: Range = (150.0, 170.0)  # EV on the ramp, x of its centre
+    ev_speed_mps: Range = (14.0, 17.0)
+    iv_speed_mps: Range = (15.0, 18.0)
+    conflict_x_m: float = 240.0  # where a merging EV meets the right main lane
+    conflict_offset_m: Range = (-1.5, 1.5)  # IV lead over the EV there, under s00
+    iv_accelerate_delta_mps: float = 4.0  # IV "Accelerate": target speed v0 + delta
+    iv_decelerate_speed_mps: float = 8.0  # IV "Decelerate": yields, slowing to this
+    ev_yield_speed_mps: float = 8.0  # EV "Not Merge": yields, slowing to this
+    merge_gap_m: float = 8.0  # EV "Not Merge" changes lane once the IV leads by this
+    success_past_x_m: float = 330.0  # episode ends once the EV passes this x
+
+    def __post_init__(self) -> None:
+        check_ranges(self, "merging")
+        if not (self.ev_start_x_m[0] >= 0.0 and self.ev_start_x_m[1] <= 220.0):
+            raise ConfigError("merging.ev_start_x_m: must lie within [0, 220] m")
+
+
+@dataclass
+class MergeProgress:
+    """The merging episode's own state."""
+
+    merged: bool = False  # the EV reached the main lane before the ramp's end
+
+
+class Merging(Scenario):
+    """EV on the ramp, IV in the right main lane; the path coordinate is x."""
+
+    name = "merging"
+    Config = MergingConfig
+    game = qgame.MERGING
+    view_bounds_m = ((130.0, 390.0), (-8.0, 24.0))
+    RAMP = ("b", "c", 2)
+    MAIN = ("b", "c", 1)
+
+    @classmethod
+    def make_network(cls):
+        return MergeEnv().road.network
+
+    @property
+    def merge_start_x_m(self) -> float:
+        return float(self.network.get_lane(self.RAMP).start[0])
+
+    @property
+    def ramp_end_x_m(self) -> float:
+        return float(self.network.get_lane(self.RAMP).end[0])
+
+    def obstacle_positions(self):
+        return [self.network.get_lane(self.RAMP).end]
+
+    def sample_initial(self, rng, window_s):
+        c = self.config
+        ev_x0 = rng.uniform(*c.ev_start_x_m)
+        ev_v0 = rng.uniform(*c.ev_speed_mps)
+        iv_v0 = rng.uniform(*c.iv_speed_mps)
+        offset = rng.uniform(*c.conflict_offset_m)
+        # Under Merge the EV holds its speed; it reaches the conflict point at t_c.
+        t_c = (c.conflict_x_m - ev_x0) / ev_v0
+        iv_x0 = (
+            c.conflict_x_m
+            + offset
+            - travel_m(iv_v0, iv_v0 + c.iv_accelerate_delta_mps, t_c)
+        )
+        return Initial(ev_x0, ev_v0, iv_x0, iv_v0, offset)
+
+    def build(self, initial, road_rng, background=0):
+        road = Road(network=self.network, np_random=road_rng)
+        road.objects.append(Obstacle(road, self.network.get_lane(self.RAMP).end))
+        ev_lane, ev_s = (
+            (("j", "k", 0), initial.ev_start_m)
+            if initial.ev_start_m < 150.0
+            else (("k", "b", 0), initial.ev_start_m - 150.0)
+        )
+        ev = place(road, ev_lane, ev_s, initial.ev_v0_mps)
+        iv = place(road, ("a", "b", 1), initial.iv_start_m, initial.iv_v0_mps)
+        add_background(
+            road, ("a", "b", 0), initial.iv_start_m, initial.iv_v0_mps, background
+        )
+        return Scene(self, road, ev, iv, initial, self.new_state())
+
+    def new_state(self) -> MergeProgress:
+        return MergeProgress()
+
+    @staticmethod
+    def on_main(vehicle) -> bool:
+        """Whether `vehicle` is in one of the two main lanes (not on the ramp)."""
+        return vehicle.lane_index[0] in ("a", "b", "c") and vehicle.lane_index[2] in (
+            0,
+            1,
+        )
+
+    def _to_main(self, vehicle):
+        return self.MAIN if vehicle.lane_index == self.RAMP else None
+
+    def ev_behaviour(self, scene, action):
+        c, ev, iv = self.config, scene.ev, scene.iv
+        speed = scene.initial.ev_v0_mps
+        if action == 0:  # Merge: hold speed, change lane as soon as the ramp allows
+            return Hold(speed, lane=self._to_main)
+        # Not Merge: drop behind the IV, change lane once it leads by merge_gap_m
+        return YieldTo(
+            leader=iv,
+            yield_speed_mps=c.ev_yield_speed_mps,
+            resume_speed_mps=speed,
+            clear=lambda: iv.position[0] - ev.position[0] >= c.merge_gap_m + LENGTH_M,
+            lane_when_clear=self._to_main,
+        )
+
+    def iv_behaviour(self, scene, action):
+        c, ev, iv = self.config, scene.ev, scene.iv
+        speed = scene.initial.iv_v0_mps
+        if action == 0:  # Accelerate: blind speed-up by iv_accelerate_delta_mps
+            return Hold(speed + c.iv_accelerate_delta_mps)
+        # Decelerate: slow down and keep behind the EV until it has merged ahead
+        return YieldTo(
+            leader=ev,
+            yield_speed_mps=c.iv_decelerate_speed_mps,
+            resume_speed_mps=speed,
+            clear=lambda: self.on_main(ev) and ev.position[0] > iv.position[0],
+        )
+
+    def ev_cuts_in(self, scene):
+        ev, iv = scene.ev, scene.iv
+        heading_in = self.on_main(ev) or ev.target_lane_index == self.MAIN
+        return heading_in and ev.position[0] > iv.position[0]
+
+    def update_success(self, scene):
+        ev = scene.ev
+        if self.on_main(ev) and ev.position[0] <= self.ramp_end_x_m:
+            scene.state.merged = True
+        return scene.state.merged and ev.position[0] > self.config.success_past_x_m
+
+    def finished(self, scene):
+        return scene.ev.position[0] > self.config.success_past_x_m
+
+    # Geometry: the two paths run side by side along x.
+
+    def path_m(self, vehicle):
+        return float(vehicle.position[0])
+
+    def on_shared_path(self, vehicle):
+        return self.on_main(vehicle) or vehicle.target_lane_index == self.MAIN
+
+    def committed(self, scene, deceleration_mps2):
+        """Its lane change has begun."""
+        return self.on_shared_path(scene.ev)
+
+    @property
+    def goal_m(self):
+        return self.config.success_past_x_m
+
+    def lane_offset_m(self, vehicle):
+        lane = self.network.get_lane(self.MAIN)
+        return abs(float(lane.local_coordinates(vehicle.position)[1]))
