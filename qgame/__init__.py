@@ -13,6 +13,7 @@ from .circuit import (
     uniform_state,
 )
 from .games import (
+    GAMES,
     MERGING,
     ROUNDABOUT,
     Game,
@@ -21,9 +22,6 @@ from .games import (
     mixed_strategy,
     pure_nash,
 )
-
-GAMES = {"merging": MERGING, "roundabout": ROUNDABOUT}
-"""The paper's two games by name."""
 
 __all__ = [
     "GAMES",

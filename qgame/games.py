@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = [
+    "GAMES",
     "MERGING",
     "ROUNDABOUT",
     "Game",
@@ -95,7 +96,7 @@ MERGING = Game(
     iv_actions=("Accelerate", "Decelerate"),
     name="merging",
 )
-"""The paper's merging game (Table parameterPayoffMatrixMerging)."""
+"""The paper's merging game (Table II)."""
 
 ROUNDABOUT = Game(
     ev_payoffs=((0, 10), (4, 4)),
@@ -104,7 +105,10 @@ ROUNDABOUT = Game(
     iv_actions=("Accelerate", "Idle"),
     name="roundabout",
 )
-"""The paper's roundabout game (Table parameterPayoffMatrixRoundabout)."""
+"""The paper's roundabout game (Table I)."""
+
+GAMES = {game.name: game for game in (MERGING, ROUNDABOUT)}
+"""Every game by name: the paper's two, then any the project adds."""
 
 
 def _check_game(game) -> Game:

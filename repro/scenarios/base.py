@@ -138,8 +138,9 @@ class Scenario(ABC):
 
     @abstractmethod
     def path_m(self, vehicle) -> float:
-        """Position along the vehicle's path [m], 0 at the conflict point, growing
-        in the direction of travel (both players share this coordinate)."""
+        """Position along the vehicle's path [m], growing in the direction of
+        travel, in a coordinate both players share: the difference of the two is
+        the IV's lead at the conflict point (inf past the scenario's area)."""
 
     @abstractmethod
     def on_shared_path(self, vehicle) -> bool:
