@@ -11,6 +11,7 @@ import numpy as np
 
 __all__ = [
     "GAMES",
+    "INTERSECTION",
     "MERGING",
     "ROUNDABOUT",
     "Game",
@@ -107,7 +108,18 @@ ROUNDABOUT = Game(
 )
 """The paper's roundabout game (Table I)."""
 
-GAMES = {game.name: game for game in (MERGING, ROUNDABOUT)}
+INTERSECTION = Game(
+    ev_payoffs=((0, 10), (4, 2)),
+    iv_payoffs=((0, 4), (10, 2)),
+    ev_actions=("Go", "Yield"),
+    iv_actions=("Go", "Yield"),
+    name="intersection",
+)
+"""The project's own unsignalised-intersection game, not the paper's: the paper's
+structure (pure Nash equilibria s01 and s10 on the anti-diagonal, the collision
+s00 worst for both), with both yielding (a deadlock) better than a collision."""
+
+GAMES = {game.name: game for game in (MERGING, ROUNDABOUT, INTERSECTION)}
 """Every game by name: the paper's two, then any the project adds."""
 
 

@@ -9,11 +9,12 @@ names from `SCENARIO_CLASSES`; adding a scenario is one module and one entry.
 from __future__ import annotations
 
 from .base import Initial, Scenario, Scene
+from .intersection import Intersection
 from .merging import Merging
 from .roundabout import Roundabout
 
 SCENARIO_CLASSES: dict[str, type[Scenario]] = {
-    cls.name: cls for cls in (Merging, Roundabout)
+    cls.name: cls for cls in (Merging, Roundabout, Intersection)
 }
 """Scenario name -> class, in the order runs and reports list them."""
 

@@ -1,0 +1,179 @@
+"""Unsignalised intersection (beyond the paper, which names intersections as
+future work): on highway-env's four-way intersection road, the EV drives
+straight through from the south and the IV from the west, on crossing paths.
+Actions: EV Go / Yield; IV Go / Yield. The payoff table is the project's own
+(`qgame.games.INTERSECTION`), not the paper's; the paper reports no rows for it.
+
+Both players start on their approach holding their speed. Go: a blind
+speed-up through the crossing. Yield: stop at the stop line until the other has
+passed the conflict point by `yield_gap_m`, then go; if both yield, both wait
+(the episode ends stuck, a failure).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from highway_env.envs.intersection_env import IntersectionEnv
+from highway_env.road.lane import AbstractLane
+from highway_env.road.road import Road
+from highway_env.vehicle.objects import Landmark
+
+import qgame
+
+from ..schema import Range, check_ranges
+from ..vehicles import Hold, YieldTo
+from .base import (
+    LENGTH_M,
+    Initial,
+    Scenario,
+    Scene,
+    add_background,
+    arrival_s,
+    place,
+    travel_m,
+)
+
+ROUTES = {  # (approach, crossing, exit) lanes: EV from the south, IV from the west
+    "ev": (("o0", "ir0", 0), ("ir0", "il2", 0), ("il2", "o2", 0)),
+    "iv": (("o1", "ir1", 0), ("ir1", "il3", 0), ("il3", "o3", 0)),
+    "traffic": (("o3", "ir3", 0), ("ir3", "il1", 0), ("il1", "o1", 0)),
+}
+
+
+@dataclass(frozen=True)
+class IntersectionConfig:
+    """Initial-condition ranges and action behaviours of the intersection scenario."""
+
+    ev_distance_to_conflict_m: Range = (30.0, 45.0)  # along the EV's approach
+    ev_speed_mps: Range = (8.0, 11.0)
+    iv_speed_mps: Range = (8.0, 11.0)
+    conflict_offset_m: Range = (-2.0, 2.0)  # IV lead at the conflict point, under s00
+    ev_go_delta_mps: float = 2.0  # EV "Go": target speed v0 + delta
+    iv_go_delta_mps: float = 2.0  # IV "Go": target speed v0 + delta
+    yield_gap_m: float = 6.0  # a yielding player goes once the other is this far past
+    success_past_conflict_m: float = 20.0  # success: EV this far past the conflict
+
+    def __post_init__(self) -> None:
+        check_ranges(self, "intersection")
+
+
+class Intersection(Scenario):
+    """EV and IV on crossing straight paths; each path coordinate is the distance
+    past the point where the two paths cross (negative on the approach)."""
+
+    name = "intersection"
+    Config = IntersectionConfig
+    game = qgame.games.INTERSECTION
+    view_bounds_m = ((-45.0, 30.0), (-25.0, 50.0))
+
+    @classmethod
+    def make_network(cls):
+        return IntersectionEnv().road.network
+
+    def _lanes(self, who: str):
+        return [self.network.get_lane(index) for index in ROUTES[who]]
+
+    def _conflict_s_m(self, who: str) -> float:
+        """Where the two crossing lanes meet, along `who`'s crossing lane."""
+        ev_cross, iv_cross = self._lanes("ev")[1], self._lanes("iv")[1]
+        point = np.array([ev_cross.start[0], iv_cross.start[1]])
+        return float(self._lanes(who)[1].local_coordinates(point)[0])
+
+    def _path_of(self, who: str, vehicle) -> float:
+        approach, cross, _ = self._lanes(who)
+        edges = [index[:2] for index in ROUTES[who]]
+        s = float(vehicle.lane.local_coordinates(vehicle.position)[0])
+        conflict = self._conflict_s_m(who)
+        offsets = (-approach.length - conflict, -conflict, cross.length - conflict)
+        return s + offsets[edges.index(vehicle.lane_index[:2])]
+
+    def _position(self, who: str, path_m: float):
+        """(lane index, longitudinal position) of path position `path_m` (approach)."""
+        approach = self._lanes(who)[0]
+        s = path_m + approach.length + self._conflict_s_m(who)
+        if s < 0.0:
+            raise ValueError(
+                f"intersection: {who.upper()} start {-path_m:.1f} m before the "
+                "conflict is off its approach: narrow the speed or distance ranges"
+            )
+        return ROUTES[who][0], s
+
+    def sample_initial(self, rng, window_s):
+        c = self.config
+        ev_d0 = rng.uniform(*c.ev_distance_to_conflict_m)
+        ev_v0 = rng.uniform(*c.ev_speed_mps)
+        iv_v0 = rng.uniform(*c.iv_speed_mps)
+        offset = rng.uniform(*c.conflict_offset_m)
+        t_c = arrival_s(ev_d0, ev_v0, ev_v0 + c.ev_go_delta_mps, window_s)
+        iv_back = travel_m(iv_v0, iv_v0 + c.iv_go_delta_mps, t_c) - offset
+        return Initial(ev_d0, ev_v0, iv_back, iv_v0, offset)
+
+    def build(self, initial, road_rng, background=0):
+        road = Road(network=self.network, np_random=road_rng)
+        ev = place(road, *self._position("ev", -initial.ev_start_m), initial.ev_v0_mps)
+        ev.plan_route_to(ROUTES["ev"][-1][1])
+        iv = place(road, *self._position("iv", -initial.iv_start_m), initial.iv_v0_mps)
+        iv.plan_route_to(ROUTES["iv"][-1][1])
+        lane, s = self._position("traffic", -initial.iv_start_m)
+        add_background(road, lane, s, initial.iv_v0_mps, background)
+        for vehicle in road.vehicles[2:]:
+            vehicle.plan_route_to(ROUTES["traffic"][-1][1])
+        return Scene(self, road, ev, iv, initial, self.new_state())
+
+    def _yield(self, scene, who: str, other) -> YieldTo:
+        """Stop at the stop line until `other` is `yield_gap_m` past the conflict."""
+        approach = self._lanes(who)[0]
+        marker = Landmark(scene.road, approach.position(approach.length, 0.0))
+        speed = getattr(scene.initial, f"{who}_v0_mps")
+        gap = self.config.yield_gap_m + LENGTH_M
+        return YieldTo(
+            leader=marker,
+            yield_speed_mps=speed,
+            resume_speed_mps=speed,
+            clear=lambda: self.path_m(other) >= gap,
+        )
+
+    def ev_behaviour(self, scene, action):
+        if action == 0:  # Go
+            return Hold(scene.initial.ev_v0_mps + self.config.ev_go_delta_mps)
+        return self._yield(scene, "ev", scene.iv)
+
+    def iv_behaviour(self, scene, action):
+        if action == 0:  # Go
+            return Hold(scene.initial.iv_v0_mps + self.config.iv_go_delta_mps)
+        return self._yield(scene, "iv", scene.ev)
+
+    def ev_cuts_in(self, scene):
+        ev, iv = self.path_m(scene.ev), self.path_m(scene.iv)
+        return ev > -LENGTH_M and ev > iv
+
+    def update_success(self, scene):
+        return self.path_m(scene.ev) >= self.config.success_past_conflict_m
+
+    def finished(self, scene):
+        return self.update_success(scene)
+
+    # Geometry: distance past the crossing point, each along its own path.
+
+    def path_m(self, vehicle):
+        """Along the route whose lanes `vehicle` is on (inf: off both routes)."""
+        edge = vehicle.lane_index[:2]
+        for who in ("ev", "iv"):
+            if edge in {index[:2] for index in ROUTES[who]}:
+                return self._path_of(who, vehicle)
+        return np.inf
+
+    def on_shared_path(self, vehicle):
+        """In the crossing: its box overlaps the other player's lane."""
+        half = 0.5 * (LENGTH_M + AbstractLane.DEFAULT_WIDTH)
+        return abs(self.path_m(vehicle)) < half
+
+    def committed(self, scene, deceleration_mps2):
+        """It could not stop before the conflict point braking at the rate given."""
+        return -self.path_m(scene.ev) < scene.ev.speed**2 / (2.0 * deceleration_mps2)
+
+    @property
+    def goal_m(self):
+        return self.config.success_past_conflict_m
