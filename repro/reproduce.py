@@ -72,7 +72,7 @@ class Cell:
 def paper_cells() -> list[Cell]:
     """The paper's rows (uniform IV) and the ablations, per scenario."""
     cells = []
-    for scenario in SCENARIOS:
+    for scenario in paper.SCENARIO_METHODS:
         for method in paper.SCENARIO_METHODS[scenario]:
             cells.append(Cell(scenario, method, paper.IV_POLICY, False))
         for method, iv_policy in ABLATIONS:
