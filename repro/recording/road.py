@@ -1,0 +1,80 @@
+"""The road a recording draws: lane lines from the scenario's highway-env network
+and its fixed obstacles, converted once per scenario."""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import rerun as rr
+from highway_env.road.lane import LineType, StraightLane
+from highway_env.vehicle.kinematics import Vehicle
+
+from ..config import RunConfig
+from ..scenarios import Scenario, get_scenario
+
+LINE_COLOUR = (200, 200, 200)
+OBSTACLE_COLOUR = (220, 40, 40)
+SAMPLE_M = 2.0  # spacing of the points drawn along curved lanes
+STRIPE_M = 3.0  # dash length of striped lane lines
+GAP_M = 4.33  # gap between dashes (highway-env's rendering)
+
+
+def road_lines(scenario: Scenario) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The road's continuous lines and stripe dashes as (n, 2) polylines."""
+    solid, dashes = [], []
+    for tos in scenario.network.graph.values():
+        for lanes in tos.values():
+            for lane in lanes:
+                for side, kind in zip((-0.5, 0.5), lane.line_types, strict=True):
+                    if kind in (LineType.CONTINUOUS, LineType.CONTINUOUS_LINE):
+                        solid.append(_polyline(lane, side, 0.0, lane.length))
+                    elif kind == LineType.STRIPED:
+                        starts = np.arange(0.0, lane.length, STRIPE_M + GAP_M)
+                        dashes += [
+                            _polyline(lane, side, s, min(s + STRIPE_M, lane.length))
+                            for s in starts
+                        ]
+    return solid, dashes
+
+
+def _polyline(lane, side: float, s0: float, s1: float) -> np.ndarray:
+    n = 2 if isinstance(lane, StraightLane) else max(2, math.ceil((s1 - s0) / SAMPLE_M))
+    return np.array(
+        [lane.position(s, side * lane.width_at(s)) for s in np.linspace(s0, s1, n)]
+    )
+
+
+def box_outlines(states: np.ndarray) -> np.ndarray:
+    """Closed outlines (n, 5, 2) of vehicle boxes at rows [x, y, heading, ...]."""
+    half = 0.5 * np.array([Vehicle.LENGTH, Vehicle.WIDTH])
+    local = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1], [1, 1]]) * half
+    c, s = np.cos(states[:, 2:3]), np.sin(states[:, 2:3])
+    x = states[:, None, 0] + c * local[:, 0] - s * local[:, 1]
+    y = states[:, None, 1] + s * local[:, 0] + c * local[:, 1]
+    return np.stack([x, y], axis=-1)
+
+
+@functools.cache
+def road_archetype(scenario_name: str) -> rr.LineStrips2D:
+    """The road's lines and obstacle outline, converted once per scenario."""
+    scenario = get_scenario(scenario_name, RunConfig())
+    solid, dashes = road_lines(scenario)
+    strips = solid + dashes
+    colours = [LINE_COLOUR] * len(strips)
+    radii = [0.15] * len(solid) + [0.1] * len(dashes)
+    for x, y in scenario.obstacle_positions():
+        strips.append(box_outlines(np.array([[x, y, 0.0]]))[0])
+        colours.append(OBSTACLE_COLOUR)
+        radii.append(0.3)
+    return rr.LineStrips2D(strips, colors=colours, radii=radii, draw_order=1.0)
+
+
+def log_road(rec, scenario_name: str) -> None:
+    rec.log(
+        "road/lines",
+        road_archetype(scenario_name),
+        static=True,
+        strict=True,
+    )
