@@ -70,7 +70,15 @@ class Intersection(Scenario):
 
     @classmethod
     def make_network(cls):
-        return IntersectionEnv().road.network
+        """`IntersectionEnv._make_road`'s network, without the env's reset: that
+        reset also retunes highway-env's `IDMVehicle` class constants (jam
+        distance, comfort accelerations), which would change every later episode
+        of every scenario in the process."""
+        env = IntersectionEnv.__new__(IntersectionEnv)
+        env.config = IntersectionEnv.default_config()
+        env.np_random = np.random.default_rng(0)  # stored by the road, never drawn
+        env._make_road()
+        return env.road.network
 
     def _lanes(self, who: str):
         return [self.network.get_lane(index) for index in ROUTES[who]]

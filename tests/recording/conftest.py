@@ -9,9 +9,10 @@ from rerun.chunk import RrdReader
 from repro import recording
 from repro.config import RunConfig
 from repro.episode import EpisodeResult, Trace, run_episode
-from repro.methods import get_method
+from repro.methods import game_models, get_method
+from repro.scenarios import SCENARIO_CLASSES
 
-METHODS = ("cg-epd", "cg-ms", "qg-u1-1", "qg-u1-2", "qg-g4", "qg-g4-blind")
+METHODS = tuple(game_models())
 
 
 @dataclass
@@ -65,11 +66,11 @@ def config() -> RunConfig:
 
 @pytest.fixture(scope="session")
 def recorded(tmp_path_factory, config) -> list[Recorded]:
-    """Both scenarios under every game method (and two IV policies)."""
+    """Every scenario under every game method (and two IV policies)."""
     root = tmp_path_factory.mktemp("rrd_out")
     cases = [
         (scenario, method, "uniform", 11 + i)
-        for scenario in ("merging", "roundabout")
+        for scenario in SCENARIO_CLASSES
         for i, method in enumerate(METHODS)
     ]
     cases += [("merging", "cg-ms", "reactive", 5), ("roundabout", "qg-g4", "mixed", 6)]

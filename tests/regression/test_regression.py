@@ -84,10 +84,15 @@ def test_fresh_rates_agree_with_expected(fresh, expected):
     )
 
 
+def _played(episodes) -> list[str]:
+    """The scenarios the fresh run played methods in (not only calibrated)."""
+    return sorted({e["scenario"] for e in episodes if e["iv_policy"] != "forced"})
+
+
 def test_qg_u1_2_replays_cg_epd_episode_by_episode(fresh):
     """Same decision distribution and same seeds: identical episodes (exact)."""
     _, episodes = fresh
-    for scenario in SCENARIOS:
+    for scenario in _played(episodes):
         pick = {
             m: [
                 (e["episode"], e["ev_action"], e["iv_action"], e["outcome"])
@@ -121,7 +126,7 @@ def test_recorded_joints_equal_the_analytic_ones(fresh, method):
 def test_mixed_iv_follows_the_cg_ms_probability(fresh):
     """The mixed IV takes its first action with probability p (9/13, 3/5)."""
     _, episodes = fresh
-    for scenario in SCENARIOS:
+    for scenario in _played(episodes):
         p = qgame.mixed_strategy(qgame.GAMES[scenario]).iv_first
         draws = [
             e["iv_action"] == 0

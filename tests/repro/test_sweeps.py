@@ -1,17 +1,13 @@
-"""Sweeps: parameterised method names, strict sweep files, one resumable table."""
+"""Sweeps: strict sweep files, one resumable table."""
 
 import math
 
-import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from qgame.models import QGG4, QGU1
 from repro import sweeps
 from repro.cli import main
 from repro.methods import get_method
-from repro.methods.game import ObservedGatePolicy
-from repro.methods.names import angle, method_name, parse_method_name
 from repro.runner import RunError
 
 TINY = {
@@ -26,44 +22,6 @@ TINY = {
     },
     "figure": {"kind": "heatmap", "x": "gamma", "y": "protocol.decision"},
 }
-
-
-def test_angles_accept_numbers_and_multiples_of_pi():
-    assert angle("3pi/8") == pytest.approx(3 * np.pi / 8)
-    assert angle("pi") == pytest.approx(np.pi)
-    assert angle("0.5") == 0.5
-    with pytest.raises(ValueError, match="multiple of pi"):
-        angle("tau")
-
-
-def test_parameterised_names_round_trip_and_build_in_get_method():
-    name = method_name("qg-u1", {"theta_ev": "pi/2", "gamma": "pi/4"})
-    assert name == "qg-u1[gamma=pi/4,theta_ev=pi/2]"
-    assert parse_method_name(name) == (
-        "qg-u1",
-        {"gamma": "pi/4", "theta_ev": "pi/2"},
-    )
-    policy = get_method(name)
-    assert policy.name == name
-    assert policy.model == QGU1(np.pi / 2, 0.0, np.pi / 4, "uniform", name=name)
-    observed = get_method("qg-g4[ev_gate=H]")
-    assert isinstance(observed, ObservedGatePolicy)
-    fixed = get_method("qg-g4[ev_gate=X,iv_gate=Z]").model
-    assert fixed == QGG4("X", "Z", np.pi / 2, "10", name="qg-g4[ev_gate=X,iv_gate=Z]")
-
-
-@pytest.mark.parametrize(
-    ("name", "message"),
-    [
-        ("qg-u1[beta=1]", "bad parameter 'beta=1'"),
-        ("qg-u1[gamma=1,gamma=2]", "bad parameter 'gamma=2'"),
-        ("qg-x[gamma=1]", "not FAMILY"),
-        ("qg-u1[gamma=pi]", "gamma"),
-    ],
-)
-def test_bad_parameterised_names_are_refused(name, message):
-    with pytest.raises(ValueError, match=message):
-        get_method(name)
 
 
 @pytest.mark.parametrize(

@@ -94,3 +94,28 @@ def test_a_config_section_per_registered_scenario():
     assert dataclasses.asdict(override.scenario("merging")) == dataclasses.asdict(
         CONFIG.scenario("merging")
     )
+
+
+def test_no_scenario_changes_highway_env_for_the_others():
+    """Building a network must not retune highway-env's shared vehicle classes
+    (IntersectionEnv's reset does), or episodes would depend on what a worker
+    process ran before them."""
+    from highway_env.vehicle.behavior import IDMVehicle
+
+    from repro.scenarios.base import _network
+
+    def constants():
+        return {k: getattr(IDMVehicle, k) for k in dir(IDMVehicle) if k.isupper()}
+
+    def episode():
+        seed = episode_seed(0, 0)
+        return run_episode(
+            CONFIG, "merging", "s10", "forced", seed, 0, forced_actions=(1, 0)
+        )
+
+    first, before = episode(), constants()
+    _network.cache_clear()
+    for cls in SCENARIO_CLASSES.values():
+        get_scenario(cls.name, CONFIG).network  # noqa: B018 (built for its effect)
+    assert constants() == before
+    assert repr(episode()) == repr(first)  # repr: NaN equals NaN

@@ -1,0 +1,72 @@
+"""The default protocol's episodes table at a small size: the project's fixed point.
+
+Usage: python tests/regression/fixed_point.py   (rewrites fixed_point.parquet)
+
+Every registered method in every registered scenario under every IV policy,
+plus the forced-action calibration, `EPISODES` episodes per cell, root seed 0.
+A refactor or a speed-up must leave this table unchanged, row for row
+(`test_fixed_point.py`); regenerate it only when an issue asks for a number to move.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from repro.calibration import calibration_tasks
+from repro.chunks import grid
+from repro.config import SCENARIOS, RunConfig
+from repro.iv_policies import IV_POLICIES
+from repro.methods import methods
+from repro.runner import run_tasks
+
+PATH = Path(__file__).with_name("fixed_point.parquet")
+EPISODES = 6
+ROOT_SEED = 0
+
+
+def tasks() -> list:
+    """The fixed point's grid, with only the project's own methods."""
+    own = [name for name, policy in methods().items() if _own(policy)]
+    return grid(SCENARIOS, own, list(IV_POLICIES), EPISODES, ROOT_SEED) + (
+        calibration_tasks(list(SCENARIOS), EPISODES, ROOT_SEED)
+    )
+
+
+def _own(policy) -> bool:
+    return type(policy).__module__.split(".")[0] in ("repro", "baselines")
+
+
+def run(out_dir: Path, workers: int = 2) -> pa.Table:
+    run_tasks(tasks(), RunConfig(), out_dir, workers=workers, progress=False)
+    return pq.read_table(out_dir / "episodes.parquet")
+
+
+def differences(expected: pa.Table, observed: pa.Table) -> list[str]:
+    """Cell-by-cell differences, NaN equal to NaN (the baselines' p00..p11 are NaN)."""
+    if expected.schema != observed.schema:
+        return [f"schema: {expected.schema} != {observed.schema}"]
+    if expected.num_rows != observed.num_rows:
+        return [f"rows: {expected.num_rows} != {observed.num_rows}"]
+    found = []
+    for name in expected.column_names:
+        for i, (a, b) in enumerate(
+            zip(expected[name].to_pylist(), observed[name].to_pylist(), strict=True)
+        ):
+            both_nan = isinstance(a, float) and math.isnan(a) and math.isnan(b)
+            if a != b and not both_nan:
+                found.append(f"row {i} {name}: {a!r} != {b!r}")
+    return found
+
+
+if __name__ == "__main__":
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        table = run(Path(tmp))
+    pq.write_table(table, PATH)
+    print(f"wrote {PATH} ({table.num_rows} rows)", file=sys.stderr)

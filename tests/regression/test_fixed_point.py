@@ -1,0 +1,24 @@
+"""The default protocol's episodes table is unchanged, row for row (fixed_point.py)."""
+
+from __future__ import annotations
+
+import pyarrow.parquet as pq
+from fixed_point import PATH, differences, run
+
+
+def test_the_default_protocol_reproduces_the_committed_table(tmp_path):
+    found = differences(pq.read_table(PATH), run(tmp_path))
+    assert found == [], "\n".join(found[:20])
+
+
+def test_the_comparison_sees_a_changed_cell_and_treats_nan_as_equal():
+    table = pq.read_table(PATH)
+    assert differences(table, table) == []
+    headway = table.column("headway_m").to_pylist()
+    headway[0] = headway[0] + 1e-9
+    changed = table.set_column(
+        table.column_names.index("headway_m"), "headway_m", [headway]
+    )
+    assert differences(table, changed) == [
+        f"row 0 headway_m: {table['headway_m'][0].as_py()!r} != {headway[0]!r}"
+    ]

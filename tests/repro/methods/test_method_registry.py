@@ -1,0 +1,67 @@
+"""The method registry: named methods and their traits, the name grammar of
+parameterised game methods, and the game policies' decisions."""
+
+import numpy as np
+import pytest
+
+import qgame
+from qgame.models import QGG4, QGU1
+from repro.methods import MethodError, game_models, get_method, methods
+from repro.methods.game import ObservedGatePolicy
+from repro.methods.names import angle, method_name, parse_method_name
+from repro.policy import Traits
+
+
+def test_every_method_is_registered_once_with_its_traits():
+    registered = methods()
+    assert list(registered)[: len(qgame.models.REGISTRY)] == list(qgame.models.REGISTRY)
+    assert all(isinstance(p.traits, Traits) for p in registered.values())
+    assert game_models() == [*qgame.models.REGISTRY, "qg-g4-blind"]
+    labels = {n: p.traits.paper_label for n, p in registered.items()}
+    assert labels["qg-g4"] == "QG-G4" and labels["cor-mp"] == "COR-MP"
+    assert labels["qg-g4-blind"] is None
+    assert registered["qg-g4"].traits.observes_iv
+    assert not registered["cg-ms"].traits.observes_iv
+
+
+def test_an_unknown_name_lists_what_is_allowed():
+    with pytest.raises(MethodError, match="allowed: cg-epd, cg-ms"):
+        get_method("cg-xyz")
+
+
+def test_angles_accept_numbers_and_multiples_of_pi():
+    assert angle("3pi/8") == pytest.approx(3 * np.pi / 8)
+    assert angle("pi") == pytest.approx(np.pi)
+    assert angle("0.5") == 0.5
+    with pytest.raises(ValueError, match="multiple of pi"):
+        angle("tau")
+
+
+def test_parameterised_names_round_trip_and_build_in_get_method():
+    name = method_name("qg-u1", {"theta_ev": "pi/2", "gamma": "pi/4"})
+    assert name == "qg-u1[gamma=pi/4,theta_ev=pi/2]"
+    assert parse_method_name(name) == (
+        "qg-u1",
+        {"gamma": "pi/4", "theta_ev": "pi/2"},
+    )
+    policy = get_method(name)
+    assert policy.name == name
+    assert policy.model == QGU1(np.pi / 2, 0.0, np.pi / 4, "uniform", name=name)
+    observed = get_method("qg-g4[ev_gate=H]")
+    assert isinstance(observed, ObservedGatePolicy)
+    fixed = get_method("qg-g4[ev_gate=X,iv_gate=Z]").model
+    assert fixed == QGG4("X", "Z", np.pi / 2, "10", name="qg-g4[ev_gate=X,iv_gate=Z]")
+
+
+@pytest.mark.parametrize(
+    ("name", "message"),
+    [
+        ("qg-u1[beta=1]", "bad parameter 'beta=1'"),
+        ("qg-u1[gamma=1,gamma=2]", "bad parameter 'gamma=2'"),
+        ("qg-x[gamma=1]", "not FAMILY"),
+        ("qg-u1[gamma=pi]", "gamma"),
+    ],
+)
+def test_bad_parameterised_names_are_refused(name, message):
+    with pytest.raises(ValueError, match=message):
+        get_method(name)

@@ -1,0 +1,59 @@
+"""Behaviours on highway-env's vehicles: hold, yield until clear, never reverse."""
+
+from __future__ import annotations
+
+import numpy as np
+from highway_env.road.road import Road, RoadNetwork
+from highway_env.vehicle.objects import Landmark
+
+from repro.vehicles import ActorVehicle, Hold, YieldTo
+
+DT = 1 / 15
+
+
+def _road():
+    return Road(network=RoadNetwork.straight_road_network(lanes=1, length=1000.0))
+
+
+def _actor(road, x_m, speed_mps, behaviour=None):
+    lane = road.network.get_lane(("0", "1", 0))
+    vehicle = ActorVehicle(
+        road, lane.position(x_m, 0.0), 0.0, speed_mps, behaviour or Hold(speed_mps)
+    )
+    road.vehicles.append(vehicle)
+    return vehicle
+
+
+def _run(road, seconds):
+    for _ in range(round(seconds / DT)):
+        road.act()
+        road.step(DT)
+
+
+def test_hold_tracks_its_speed():
+    road = _road()
+    vehicle = _actor(road, 10.0, 10.0, Hold(14.0))
+    _run(road, 6.0)
+    assert abs(vehicle.speed - 14.0) < 0.1
+
+
+def test_yield_stops_behind_a_marker_until_clear_then_goes_on():
+    road = _road()
+    marker = Landmark(road, np.array([100.0, 0.0]))
+    gate = {"open": False}
+    behaviour = YieldTo(marker, 10.0, 10.0, clear=lambda: gate["open"])
+    vehicle = _actor(road, 40.0, 10.0, behaviour)
+    _run(road, 12.0)
+    assert vehicle.speed < 0.5 and vehicle.position[0] < 100.0
+    assert not vehicle.crashed and not behaviour.released
+    gate["open"] = True
+    _run(road, 4.0)
+    assert behaviour.released and vehicle.position[0] > 100.0
+
+
+def test_an_actor_never_reverses():
+    road = _road()
+    vehicle = _actor(road, 10.0, 0.5, Hold(0.0))
+    _run(road, 3.0)
+    assert vehicle.speed >= 0.0
+    assert vehicle.position[0] >= 10.0
