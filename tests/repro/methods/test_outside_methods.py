@@ -63,7 +63,7 @@ def test_an_installed_method_is_listed_run_and_swept(installed_example, tmp_path
     sweep_file = tmp_path / "timid.toml"
     sweep_file.write_text(
         'description = "timid beside cg-epd"\nepisodes = 2\n'
-        '[grid]\nmethod = ["timid", "cg-epd"]\nscenario = ["merging"]\n'
+        '[grid]\nmethod = ["timid", "cg-epd"]\nscenario = ["intersection"]\n'
     )
     sweep = _repro(
         "sweep", "--config", str(sweep_file), "--workers", "1",
