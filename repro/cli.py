@@ -14,7 +14,7 @@ from pathlib import Path
 from . import reproduce, sweeps
 from .calibration import calibrate
 from .chunks import grid
-from .config import SCENARIOS, ConfigError, load_config
+from .config import SCENARIOS, ConfigError, load_config, protocol_presets
 from .iv_policies import IV_POLICIES
 from .methods import get_method, methods
 from .metrics import CellResult
@@ -70,6 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
     _common(cal)
 
     commands.add_parser("methods", help="list every method with a one-line description")
+    commands.add_parser("protocols", help="list the shipped protocol presets")
 
     reproduce.add_arguments(
         commands.add_parser(
@@ -107,6 +108,12 @@ def _common(parser: argparse.ArgumentParser) -> None:
         "--workers", type=int, default=None, help="processes (default: all cores)"
     )
     parser.add_argument("--config", type=Path, default=None, help="TOML run config")
+    parser.add_argument(
+        "--protocol",
+        default=None,
+        help="protocol preset laid over the config: a shipped name "
+        "(python -m repro protocols) or a .toml file (default: paper)",
+    )
     parser.add_argument("--resume", action="store_true", help="continue a run in --out")
 
 
@@ -116,6 +123,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "methods":
             for name, policy in methods().items():
                 print(f"{name:12s} {policy.description}")
+            return 0
+        if args.command == "protocols":
+            for name, description in protocol_presets().items():
+                print(f"{name:17s} {description}")
             return 0
         if getattr(args, "address", None) and args.backend != "ray":
             raise UsageError("--address: only with --backend ray")
@@ -197,7 +208,7 @@ def _validate(args):
         except ValueError as error:
             message = str(error).removeprefix("method: ")
             raise UsageError(f"--method {name!r}: {message}") from None
-    config = load_config(args.config)
+    config = load_config(args.config, args.protocol)
     _check_writable("--out", args.out)
     if getattr(args, "rrd", "none") != "none":
         _check_writable("--rrd-dir", args.rrd_dir)

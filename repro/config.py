@@ -16,9 +16,12 @@ from pathlib import Path
 
 from .scenarios import SCENARIO_CLASSES
 from .schema import ConfigError, build_section, choice, positive
+from .uncertainty import Uncertainty
 
 CONFIG_DIR = Path(__file__).parent / "configs"
 DEFAULT_CONFIG = CONFIG_DIR / "default.toml"
+PROTOCOL_DIR = CONFIG_DIR / "protocols"
+DEFAULT_PROTOCOL = "paper"
 SCENARIOS = tuple(SCENARIO_CLASSES)
 """Every registered scenario's name, in registry order."""
 
@@ -67,6 +70,7 @@ class RunConfig:
 
     protocol: Protocol = field(default_factory=Protocol)
     scenarios: Mapping[str, object] = field(default_factory=_default_sections)
+    uncertainty: Uncertainty = field(default_factory=Uncertainty)
 
     def __post_init__(self) -> None:
         unknown = sorted(set(self.scenarios) - set(SCENARIO_CLASSES))
@@ -95,27 +99,69 @@ class RunConfig:
         plain = {"protocol": dataclasses.asdict(self.protocol)}
         for name, section in self.scenarios.items():
             plain[name] = dataclasses.asdict(section)
+        plain["uncertainty"] = dataclasses.asdict(self.uncertainty)
         return plain
 
 
-def load_config(path: str | Path | None = None) -> RunConfig:
-    """Read and validate a TOML run config (the shipped default when `path` is None)."""
-    path = Path(path) if path is not None else DEFAULT_CONFIG
+def load_config(
+    path: str | Path | None = None, protocol: str | Path | None = None
+) -> RunConfig:
+    """Read and validate a TOML run config (the shipped default when `path` is
+    None), with the protocol preset `protocol` (a name or a file) laid over it:
+    a key the preset sets wins over the config's."""
+    raw = _read_toml("config", Path(path) if path is not None else DEFAULT_CONFIG)
+    if protocol is not None:
+        overlay = _read_toml("protocol", resolve_protocol(protocol))
+        overlay.pop("description", None)
+        for section, values in overlay.items():
+            if isinstance(values, dict) and isinstance(raw.get(section), dict):
+                raw[section] = {**raw[section], **values}
+            else:
+                raw[section] = values
+    return config_from_dict(raw)
+
+
+def protocol_presets() -> dict[str, str]:
+    """The shipped protocol presets, name -> one-line description."""
+    return {
+        path.stem: _read_toml("protocol", path).get("description", "")
+        for path in sorted(PROTOCOL_DIR.glob("*.toml"))
+    }
+
+
+def resolve_protocol(name_or_path: str | Path) -> Path:
+    """A protocol preset by shipped name (`uncertain`) or by file path."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.is_file():
+        if not path.is_file():
+            raise ConfigError(f"protocol: no such file {str(path)!r}")
+        return path
+    shipped = PROTOCOL_DIR / f"{name_or_path}.toml"
+    if not shipped.is_file():
+        raise ConfigError(
+            f"protocol: unknown {str(name_or_path)!r}; allowed: "
+            f"{', '.join(protocol_presets())} or a .toml file"
+        )
+    return shipped
+
+
+def _read_toml(what: str, path: Path) -> dict:
     try:
         with path.open("rb") as handle:
-            raw = tomllib.load(handle)
+            return tomllib.load(handle)
     except FileNotFoundError:
-        raise ConfigError(f"config: no such file {str(path)!r}") from None
+        raise ConfigError(f"{what}: no such file {str(path)!r}") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{what}: {str(path)!r} is a directory, not a file") from None
     except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"config: {path} is not valid TOML ({error})") from None
-    return config_from_dict(raw)
+        raise ConfigError(f"{what}: {path} is not valid TOML ({error})") from None
 
 
 def config_from_dict(raw: dict) -> RunConfig:
     """Build a `RunConfig` from nested dicts, rejecting unknown keys and bad types."""
     if not isinstance(raw, dict):
         raise ConfigError("config: expected a table")
-    allowed = ("protocol", *SCENARIOS)
+    allowed = ("protocol", *SCENARIOS, "uncertainty")
     unknown = sorted(set(raw) - set(allowed))
     if unknown:
         raise ConfigError(f"{unknown[0]}: unknown key; allowed: {', '.join(allowed)}")
@@ -125,4 +171,5 @@ def config_from_dict(raw: dict) -> RunConfig:
         for name, cls in SCENARIO_CLASSES.items()
         if name in raw
     }
-    return RunConfig(protocol, sections)
+    uncertainty = build_section(Uncertainty, raw.get("uncertainty", {}), "uncertainty.")
+    return RunConfig(protocol, sections, uncertainty)

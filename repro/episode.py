@@ -16,11 +16,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .config import RunConfig
-from .iv_policies import REACTIVE_ACTION, iv_action
+from .iv_policies import iv_action
 from .methods import get_method
 from .outcomes import classify
 from .policy import Decision
 from .scenarios import Scene, get_scenario
+from .uncertainty import (
+    Actuator,
+    IvSchedule,
+    Perception,
+    jitter_initial,
+    randomize_traffic,
+)
 
 OFF_ROAD_MARGIN_M = 1.0  # violation: EV centre this far outside its closest lane
 STOPPED_MPS = 0.5  # the EV counts as stopped below this speed
@@ -108,27 +115,30 @@ def run_episode(
     `forced_actions=(j, k)` plays the joint action s_jk instead of drawing it
     (the calibration of `repro.calibration`); `method` is then only a label.
     """
-    protocol = config.protocol
+    protocol, uncertain = config.protocol, config.uncertainty
     world = get_scenario(scenario, config)
     policy = None if forced_actions else get_method(method)
-    init_ss, road_ss, ev_ss, iv_ss = np.random.SeedSequence(seed).spawn(4)
+    streams = np.random.SeedSequence(seed).spawn(6)
+    init_ss, road_ss, ev_ss, iv_ss, seen_ss, plan_ss = streams
     ev_rng, iv_rng = np.random.default_rng(ev_ss), np.random.default_rng(iv_ss)
+    plan_rng = np.random.default_rng(plan_ss)  # onset, switches, initial jitter
     dt = 1.0 / protocol.simulation_frequency_hz
     window_s = protocol.observation_window_s
 
     initial = world.sample_initial(np.random.default_rng(init_ss), window_s)
+    initial = jitter_initial(initial, uncertain, plan_rng)
     road_rng = np.random.RandomState(road_ss.generate_state(1)[0])
     scene = world.build(initial, road_rng, protocol.background_vehicles)
+    randomize_traffic(scene, uncertain)
 
     if forced_actions:
         iv_choice = forced_actions[1]
     else:
         iv_choice = iv_action(iv_policy, world.game, iv_rng)
-    scene.iv.behaviour = (
-        world.iv_reactive_behaviour(scene)
-        if iv_choice == REACTIVE_ACTION
-        else world.iv_behaviour(scene, iv_choice)
-    )
+    switch_policy = "uniform" if forced_actions else iv_policy
+    schedule = IvSchedule(scene, switch_policy, iv_choice, uncertain, plan_rng, dt)
+    perception = Perception(uncertain, np.random.default_rng(seen_ss), dt)
+    actuator = Actuator(uncertain)
 
     first = None
     ev_choice = None
@@ -143,19 +153,20 @@ def run_episode(
     step = 0
     for step in range(n_steps):
         t = step * dt
+        schedule.step(t)
+        perception.record(scene)
         if t >= next_decision_s - 1e-9:
-            scene.extras["iv_window_acceleration_mps2"] = (
-                scene.iv.speed - initial.iv_v0_mps
-            ) / window_s
+            window_acceleration = (scene.iv.speed - initial.iv_v0_mps) / window_s
             if forced_actions:
                 decision = Decision(forced_actions[0])
             else:
-                decision = policy.decide(scene, ev_rng)
+                seen = perception.observe(scene, window_acceleration)
+                decision = policy.decide(seen, ev_rng)
             n_decisions += 1
             first = first or decision
             if decision.ev_action != ev_choice:
                 ev_choice = decision.ev_action
-                scene.ev.behaviour = world.ev_behaviour(scene, ev_choice)
+                actuator.request(t, world.ev_behaviour(scene, ev_choice))
             if trace is not None:
                 trace.decisions.append((t, decision))
                 trace.events.append((t, "INFO", f"decision: EV action {ev_choice}"))
@@ -165,6 +176,7 @@ def run_episode(
             next_decision_s = (
                 t + 1.0 / protocol.policy_frequency_hz if receding else math.inf
             )
+        actuator.step(scene, t)
         scene.road.act()
         scene.road.step(dt)
         if first is not None:

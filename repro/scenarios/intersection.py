@@ -38,7 +38,6 @@ from .base import (
 ROUTES = {  # (approach, crossing, exit) lanes: EV from the south, IV from the west
     "ev": (("o0", "ir0", 0), ("ir0", "il2", 0), ("il2", "o2", 0)),
     "iv": (("o1", "ir1", 0), ("ir1", "il3", 0), ("il3", "o3", 0)),
-    "traffic": (("o3", "ir3", 0), ("ir3", "il1", 0), ("il1", "o1", 0)),
 }
 
 
@@ -124,10 +123,10 @@ class Intersection(Scenario):
         ev.plan_route_to(ROUTES["ev"][-1][1])
         iv = place(road, *self._position("iv", -initial.iv_start_m), initial.iv_v0_mps)
         iv.plan_route_to(ROUTES["iv"][-1][1])
-        lane, s = self._position("traffic", -initial.iv_start_m)
-        add_background(road, lane, s, initial.iv_v0_mps, background)
-        for vehicle in road.vehicles[2:]:
-            vehicle.plan_route_to(ROUTES["traffic"][-1][1])
+        lane, s = self._position("iv", -initial.iv_start_m)
+        for i in range(background):  # a platoon behind the IV, 30 m apart
+            add_background(road, lane, s - 30.0 * (i + 1), initial.iv_v0_mps, 1)
+            road.vehicles[-1].plan_route_to(ROUTES["iv"][-1][1])
         return Scene(self, road, ev, iv, initial, self.new_state())
 
     def _yield(self, scene, who: str, other) -> YieldTo:
