@@ -1,4 +1,5 @@
-"""Ego policies that use no game: IDM, MOBIL and a COR-MP reconstruction.
+"""Ego policies that use no game: IDM, MOBIL, a COR-MP reconstruction, and
+highway-env's own IDM and MOBIL drivers (`idm-stock`, `mobil-stock`).
 
 Each implements `repro.policy.Policy` and picks one of the scenario's two EV
 actions (0: go, 1: yield) at every policy step. See `docs/baselines.md`.
@@ -8,11 +9,12 @@ from .cor_mp import CorMpParameters, CorMpPolicy
 from .drivers import IdmParameters, MobilParameters
 from .idm import IdmPolicy
 from .mobil import MobilPolicy
+from .stock import StockPolicy, stock_policies
 
 
 def baseline_policies() -> dict:
     """Every baseline by name."""
-    policies = (IdmPolicy(), MobilPolicy(), CorMpPolicy())
+    policies = (IdmPolicy(), MobilPolicy(), CorMpPolicy(), *stock_policies())
     return {policy.name: policy for policy in policies}
 
 
@@ -23,5 +25,6 @@ __all__ = [
     "IdmPolicy",
     "MobilParameters",
     "MobilPolicy",
+    "StockPolicy",
     "baseline_policies",
 ]

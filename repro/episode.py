@@ -166,7 +166,8 @@ def run_episode(
             first = first or decision
             if decision.ev_action != ev_choice:
                 ev_choice = decision.ev_action
-                actuator.request(t, world.ev_behaviour(scene, ev_choice))
+                behaviour = decision.behaviour or world.ev_behaviour(scene, ev_choice)
+                actuator.request(t, behaviour)
             if trace is not None:
                 trace.decisions.append((t, decision))
                 trace.events.append((t, "INFO", f"decision: EV action {ev_choice}"))

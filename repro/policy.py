@@ -31,6 +31,7 @@ class Decision:
     ev_action: int
     joint: np.ndarray | None = None  # (2, 2), P[j, k]; None for policies without a game
     detail: dict = field(default_factory=dict)  # e.g. {"iv_gate": "Z"}
+    behaviour: object = None  # a behaviour of its own, instead of the scenario's
 
 
 class Policy(Protocol):

@@ -35,6 +35,10 @@ class ActorVehicle(IDMVehicle):
         self.target_speed = speed
 
     def act(self, action=None) -> None:
+        if isinstance(self.behaviour, Stock):
+            self.enable_lane_change = self.behaviour.lane_changes
+            IDMVehicle.act(self)
+            return
         if self.crashed:
             return
         self.follow_road()
@@ -76,6 +80,14 @@ class ActorVehicle(IDMVehicle):
     def front_in_lane(self) -> RoadObject | None:
         """The vehicle or obstacle ahead in the current lane (highway-env's lookup)."""
         return self.road.neighbour_vehicles(self, self.lane_index)[0]
+
+
+@dataclass(frozen=True)
+class Stock:
+    """Hand the vehicle to highway-env's own `IDMVehicle.act`: IDM car following
+    and, with `lane_changes`, MOBIL lane changes, with highway-env's parameters."""
+
+    lane_changes: bool
 
 
 @dataclass
