@@ -17,8 +17,9 @@ import pytest
 from rerun.chunk import RrdReader
 
 from repro import cli, paper
-from repro.claims import STATUSES
-from repro.reproduce import paper_cells, sweep_section
+from repro.config import SCENARIOS
+from repro.reproduce import all_cells, beyond_cells, sweep_section
+from repro.reproduce.claims import STATUSES
 from repro.sweeps import shipped_sweeps
 
 EPISODES = 3
@@ -31,7 +32,8 @@ FIGURES = (
     "fig_rates",
 )
 REQUIRED_CLAIMS = ("C01", "C02", "C03", "C04a", "C04b", "C05", "C07", "C13")
-REQUIRED_CLAIMS += ("C14a", "C14b", "C16a", "C16b")
+REQUIRED_CLAIMS += ("C12a", "C12b", "C14a", "C14b", "C15a", "C15b", "C16a", "C16b")
+REQUIRED_CLAIMS += ("C20", "C21", "C22b", "C23b", "C24a", "C24b")
 
 
 def _argv(tmp: Path, seed: int = 0) -> list[str]:
@@ -66,26 +68,31 @@ def test_table_csv_has_every_cell_with_numbers(quick):
     _, out, _ = quick
     with (out / "table.csv").open() as stream:
         rows = list(csv.DictReader(stream))
-    assert len(rows) == len(paper_cells())
+    assert len(rows) == len(all_cells())
     for row in rows:
         assert int(row["episodes"]) == EPISODES
-        for key in ("cr", "cr_low", "cr_high", "sr", "sr_low", "sr_high"):
-            assert 0.0 <= float(row[key]) <= 1.0
-        low, cr, high = (float(row[k]) for k in ("cr_low", "cr", "cr_high"))
+        for name in ("collision_rate", "success_rate"):
+            for key in (name, f"{name}_low", f"{name}_high"):
+                assert 0.0 <= float(row[key]) <= 1.0
+        low, cr, high = (
+            float(row[k])
+            for k in ("collision_rate_low", "collision_rate", "collision_rate_high")
+        )
         assert low - 1e-12 <= cr <= high + 1e-12  # Wilson bounds carry rounding
         if row["source"] == "paper":
             ref = paper.RESULTS[(row["scenario"], row["method"])]
-            assert float(row["paper_cr"]) == ref.collision_rate
-            assert row["cr_flag"] in ("True", "False")
+            assert float(row["paper_collision_rate"]) == ref.collision_rate
+            assert row["collision_rate_flag"] in ("True", "False")
         else:
-            assert row["paper_cr"] == ""
+            assert row["paper_collision_rate"] == ""
 
 
 def test_table_md_lists_every_row(quick):
     _, out, _ = quick
     text = (out / "table.md").read_text()
     lines = [line for line in text.splitlines() if line.startswith("| ")]
-    assert len(lines) == 1 + len(paper_cells())
+    sections = 2 if beyond_cells() else 1
+    assert len(lines) == sections + len(all_cells())
     assert "cg-ms (IV mixed)" in text and "ours (ablation)" in text
 
 
@@ -102,9 +109,13 @@ def test_claims_cover_the_required_ones(quick):
     ids = {c["id"] for c in claims}
     assert set(REQUIRED_CLAIMS) <= ids
     assert all(c["status"] in STATUSES for c in claims)
-    assert all(c["numbers"] and c["evidence"] for c in claims)
+    assert all(c["numbers"] and c["evidence"] and c["test"] for c in claims)
     text = (out / "claims.md").read_text()
     assert all(f"| {cid} |" in text for cid in ids)
+    # three episodes per cell decide nothing that rests on a missing difference
+    assert text.splitlines()[0].startswith("**Underpowered:")
+    assert any(c["status"] == "underpowered" for c in claims)
+    assert "Underpowered:" in (out / "report.html").read_text()
 
 
 class _Collector(HTMLParser):
@@ -152,14 +163,16 @@ def test_manifest_has_what_a_rerun_needs(quick):
     assert manifest["config"]["protocol"]["decision"]
     assert manifest["machine"]["cpu_count"] >= 1
     assert manifest["started"] <= manifest["ended"]
-    cells = len(paper_cells())
-    assert manifest["episodes"] == cells * EPISODES + 8 * CALIBRATION_EPISODES
+    cells = len(all_cells())
+    calibration = 4 * len(SCENARIOS) * CALIBRATION_EPISODES
+    assert manifest["episodes"] == cells * EPISODES + calibration
+    assert manifest["timings"]["qg-g4_decision_us"] > 0
 
 
 def test_one_rrd_per_method_episode_and_a_run_rrd(quick):
     _, _, rrd = quick
     files = [p for p in rrd.rglob("*.rrd") if p.name != "run.rrd"]
-    assert len(files) == len(paper_cells()) * EPISODES
+    assert len(files) == len(all_cells()) * EPISODES
     for path in (rrd / "run.rrd", files[0]):
         store = RrdReader(path).stream().collect()
         assert sum(1 for _ in store.stream()) > 0

@@ -1,7 +1,8 @@
 """The paper's figures regenerated from `qgame.analysis`, and ours from the runs.
 
-Each figure's title names the paper figure it reproduces (or says "ours").
-Written as PNG with matplotlib's non-interactive Agg backend.
+Each function returns a matplotlib figure whose title names the paper figure
+or table it reproduces by its printed number (or says "ours"); `write_all`
+saves them as PNG (Agg backend) through `repro.files`.
 """
 
 from __future__ import annotations
@@ -18,15 +19,15 @@ import qgame  # noqa: E402
 from qgame import analysis  # noqa: E402
 from qgame.gates import GATES  # noqa: E402
 
-from . import files  # noqa: E402
-from .outcomes import OUTCOMES  # noqa: E402
+from .. import files  # noqa: E402
+from ..outcomes import OUTCOMES  # noqa: E402
 
 STATES = ("s00", "s01", "s10", "s11")
 GATE_LABELS = {"I": "I", "X": "σx", "Y": "σy", "Z": "σz", "H": "H"}
 
 
-def state_probabilities(path: Path) -> Path:
-    """Paper Fig. probabilities-QG-U1: QG-U1 P(s_jk) over θ and γ, merging game."""
+def state_probabilities():
+    """Fig. 5: QG-U1 P(s_jk) over θ (θ_EV = θ_IV) and γ, merging game."""
     thetas = np.linspace(0.0, np.pi, 181)
     gammas = np.linspace(0.0, np.pi / 2, 7)
     probs = analysis.u1_state_probabilities(thetas, gammas, "uniform")
@@ -51,14 +52,14 @@ def state_probabilities(path: Path) -> Path:
         ax.set_ylabel("probability")
     axes[0, 0].legend(fontsize=8)
     fig.suptitle(
-        "Reproduces paper Fig. probabilities-QG-U1: merging-game state "
+        "Reproduces the paper's Fig. 5: merging-game state "
         "probabilities, |ψ0|² uniform (thin lines: intermediate γ)"
     )
-    return _save(fig, path)
+    return fig
 
 
-def u1_expected_payoff(path: Path) -> Path:
-    """Paper Fig. expected_payoff (a): QG-U1 E[u_EV] over γ × θ_EV, θ_IV = 0."""
+def u1_expected_payoff():
+    """Fig. 6(a): QG-U1 E[u_EV] over γ × θ_EV, θ_IV = 0, merging game."""
     gammas = np.linspace(0.0, np.pi / 2, 91)
     thetas = np.linspace(0.0, np.pi, 181)
     grid = analysis.u1_expected_ev_payoff(qgame.MERGING, gammas, thetas, 0.0)
@@ -67,22 +68,24 @@ def u1_expected_payoff(path: Path) -> Path:
     fig.colorbar(image, label="E[u_EV]")
     ax.plot(np.pi / 2, 0.0, "c^", ms=10, clip_on=False, label="QG-U1-1 (maximum)")
     ax.plot(0.0, np.pi / 2, "wv", ms=10, clip_on=False, label="QG-U1-2")
+    ax.set_xlim(-0.1, np.pi + 0.1)  # room for the markers on the map's edges
+    ax.set_ylim(-0.08, np.pi / 2 + 0.08)
     ax.set_xlabel("θ_EV (rad)")
     ax.set_ylabel("γ (rad)")
     ax.legend(loc="center right", fontsize=8)
     ax.set_title(
-        "Reproduces paper Fig. expected_payoff (a): QG-U1, merging,\n"
+        "Reproduces the paper's Fig. 6(a): QG-U1, merging,\n"
         f"θ_IV = 0, |ψ0|² uniform (range {grid.min():.2f} to {grid.max():.2f})"
     )
-    return _save(fig, path)
+    return fig
 
 
-def gate_pairs(path: Path) -> Path:
-    """Paper Fig. expected_payoff (b), (c): 5x5 gate-pair E[u_EV] from |10>."""
+def gate_pairs():
+    """Fig. 6(b), (c): the 5 × 5 gate-pair E[u_EV] from |10>, merging game."""
     fig, axes = plt.subplots(1, 2, figsize=(11, 5))
     labels = [GATE_LABELS[g] for g in GATES]
     for ax, (gamma, name) in zip(
-        axes, ((np.pi / 2, "(b) γ = π/2"), (0.0, "(c) γ = 0")), strict=True
+        axes, ((np.pi / 2, "(b): γ = π/2"), (0.0, "(c): γ = 0")), strict=True
     ):
         table = analysis.gate_pair_ev_payoffs(qgame.MERGING, gamma, "10")
         ax.imshow(table, cmap="viridis", vmin=0, vmax=10)
@@ -100,12 +103,12 @@ def gate_pairs(path: Path) -> Path:
         ax.set_yticks(range(5), labels)
         ax.set_xlabel("IV gate")
         ax.set_ylabel("EV gate")
-        ax.set_title(f"Reproduces paper Fig. expected_payoff {name}")
+        ax.set_title(f"Reproduces the paper's Fig. 6{name}")
     fig.suptitle("QG-G4 E[u_EV], merging game, |ψ0|² = [0, 0, 1, 0]")
-    return _save(fig, path)
+    return fig
 
 
-def calibration(path: Path, matrix: dict) -> Path:
+def calibration(matrix: dict):
     """Ours: P(outcome | forced joint action) per scenario."""
     scenarios = list(matrix)
     fig, axes = plt.subplots(1, len(scenarios), figsize=(5 * len(scenarios), 4))
@@ -115,28 +118,39 @@ def calibration(path: Path, matrix: dict) -> Path:
         ax.imshow(table, cmap="Blues", vmin=0, vmax=1)
         for a in range(4):
             for b in range(3):
-                ax.text(b, a, f"{table[a, b]:.0%}", ha="center", va="center")
+                ax.text(
+                    b,
+                    a,
+                    f"{table[a, b]:.0%}",
+                    ha="center",
+                    va="center",
+                    color="w" if table[a, b] > 0.5 else "k",  # readable on dark cells
+                )
         ax.set_xticks(range(3), OUTCOMES)
         ax.set_yticks(range(4), [f"{s} (n={cells[s]['episodes']})" for s in STATES])
         ax.set_title(scenario)
     fig.suptitle("Ours (no paper figure): calibration, P(outcome | joint action)")
-    return _save(fig, path)
+    return fig
 
 
-def rates(path: Path, rows: list[dict]) -> Path:
-    """Ours: CR and SR per method with 95 % intervals, the paper's values beside."""
-    scenarios = sorted({r["scenario"] for r in rows})
+def rates(rows):
+    """Ours: CR and SR per method with 95 % intervals, Table III's values beside."""
+    scenarios = list(dict.fromkeys(r.scenario for r in rows))
     fig, axes = plt.subplots(
         len(scenarios), 2, figsize=(13, 4.5 * len(scenarios)), squeeze=False
     )
     for row_axes, scenario in zip(axes, scenarios, strict=True):
-        members = [r for r in rows if r["scenario"] == scenario]
+        members = [r for r in rows if r.scenario == scenario]
+        beyond = all(r.section == "beyond" for r in members)
         x = np.arange(len(members))
         for ax, name, title in zip(
-            row_axes, ("cr", "sr"), ("collision rate", "success rate"), strict=True
+            row_axes,
+            ("collision_rate", "success_rate"),
+            ("collision rate", "success rate"),
+            strict=True,
         ):
-            ours = np.array([r[name] for r in members])
-            ci = np.array([r[f"{name}_ci"] for r in members])
+            ours = np.array([getattr(r, name) for r in members])
+            ci = np.array([r.interval(name) for r in members])
             ax.bar(x, ours, color="tab:blue", alpha=0.7, label="ours")
             ax.errorbar(
                 x,
@@ -145,28 +159,29 @@ def rates(path: Path, rows: list[dict]) -> Path:
                 fmt="none",
                 c="k",
             )
-            theirs = [r[f"paper_{name}"] for r in members]
+            theirs = [r.paper_value(name) for r in members]
             shown = [(i, v) for i, v in enumerate(theirs) if v is not None]
             if shown:
                 ax.plot(*zip(*shown, strict=True), "r_", ms=22, mew=3, label="paper")
-            ax.set_xticks(x, [r["label"] for r in members], rotation=35, ha="right")
-            ax.set_ylim(0, 1)
-            ax.set_title(f"{scenario}: {title}")
+            ax.set_xticks(x, [r.label for r in members], rotation=35, ha="right")
+            ax.set_ylim(-0.03, 1.05)  # bars and markers at 0 % and 100 % stay whole
+            where = " (beyond the paper)" if beyond else ""
+            ax.set_title(f"{scenario}{where}: {title}")
             ax.legend(fontsize=8)
-    fig.suptitle("Ours vs paper Table quantitativeresults (95 % Wilson intervals)")
-    return _save(fig, path)
+    fig.suptitle("Ours vs the paper's Table III (95 % Wilson intervals)")
+    return fig
 
 
-def write_all(directory: Path, rows: list[dict], matrix: dict) -> list[Path]:
+def write_all(directory: Path, rows, matrix: dict) -> list[Path]:
     """Every figure, into `directory`; returns their paths."""
-    directory.mkdir(parents=True, exist_ok=True)
-    return [
-        state_probabilities(directory / "fig_state_probabilities.png"),
-        u1_expected_payoff(directory / "fig_u1_expected_payoff.png"),
-        gate_pairs(directory / "fig_gate_pairs.png"),
-        calibration(directory / "fig_calibration.png", matrix),
-        rates(directory / "fig_rates.png", rows),
-    ]
+    figures = {
+        "fig_state_probabilities": state_probabilities(),
+        "fig_u1_expected_payoff": u1_expected_payoff(),
+        "fig_gate_pairs": gate_pairs(),
+        "fig_calibration": calibration(matrix),
+        "fig_rates": rates(rows),
+    }
+    return [_save(fig, directory / f"{name}.png") for name, fig in figures.items()]
 
 
 def _save(fig, path: Path) -> Path:

@@ -1,0 +1,30 @@
+"""`python -m repro reproduce`: the paper's evaluation, end to end, beside its numbers.
+
+The rooms: `cells` (the grid), `cli` (options and settings), `run` (the
+orchestration and `main`), `table` (typed result rows, Markdown and CSV),
+`claims` (the paper's claims, checked), `figures`, `report` (HTML) and
+`manifest` (run identity and manifest).
+"""
+
+from .cells import ABLATIONS, Cell, all_cells, beyond_cells, paper_cells
+from .cli import ReproduceError, Settings, add_arguments, settings_from_args
+from .report import sweep_section
+from .run import main, run
+from .table import ResultRow, table_rows
+
+__all__ = [
+    "ABLATIONS",
+    "Cell",
+    "ReproduceError",
+    "ResultRow",
+    "Settings",
+    "add_arguments",
+    "all_cells",
+    "beyond_cells",
+    "main",
+    "paper_cells",
+    "run",
+    "settings_from_args",
+    "sweep_section",
+    "table_rows",
+]

@@ -1,0 +1,78 @@
+"""The reproduction's grid: which (scenario, method, IV policy) cells run.
+
+The paper's rows (Table III) under the IV its text describes, our ablations
+beside them, and, for every registered scenario the paper has no rows for,
+every paper method and the ablations in a section of their own.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .. import paper
+from ..config import SCENARIOS
+
+ABLATIONS = (("qg-g4-blind", "uniform"), ("cg-ms", "mixed"))
+"""(method, IV policy) cells run in every scenario beside the paper's rows."""
+
+SECTIONS = ("paper", "ablation", "beyond")
+"""A cell is a row of the paper's table, our ablation, or beyond the paper."""
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One row of the results table: a method under an IV policy in a scenario."""
+
+    scenario: str
+    method: str
+    iv_policy: str
+    section: str  # one of SECTIONS
+
+    def __post_init__(self) -> None:
+        if self.section not in SECTIONS:
+            raise ValueError(f"cell: unknown section {self.section!r}")
+
+    @property
+    def ablation(self) -> bool:
+        """True: ours, not a row of the paper's table."""
+        return self.section != "paper"
+
+    @property
+    def label(self) -> str:
+        if self.iv_policy == paper.IV_POLICY:
+            return self.method
+        return f"{self.method} (IV {self.iv_policy})"
+
+
+def paper_methods() -> list[str]:
+    """Every method the paper reports in some scenario, in its table's order."""
+    names = [m for methods in paper.SCENARIO_METHODS.values() for m in methods]
+    return list(dict.fromkeys(names))
+
+
+def beyond_scenarios() -> list[str]:
+    """Registered scenarios the paper has no rows for."""
+    return [s for s in SCENARIOS if s not in paper.SCENARIO_METHODS]
+
+
+def paper_cells() -> list[Cell]:
+    """The paper's rows (its IV policy) and the ablations, per paper scenario."""
+    cells = []
+    for scenario, methods in paper.SCENARIO_METHODS.items():
+        cells += [Cell(scenario, m, paper.IV_POLICY, "paper") for m in methods]
+        cells += [Cell(scenario, m, iv, "ablation") for m, iv in ABLATIONS]
+    return cells
+
+
+def beyond_cells() -> list[Cell]:
+    """Every paper method and ablation in each scenario without paper rows."""
+    cells = []
+    for scenario in beyond_scenarios():
+        cells += [Cell(scenario, m, paper.IV_POLICY, "beyond") for m in paper_methods()]
+        cells += [Cell(scenario, m, iv, "beyond") for m, iv in ABLATIONS]
+    return cells
+
+
+def all_cells() -> list[Cell]:
+    """The whole grid: the paper's section, then beyond the paper."""
+    return paper_cells() + beyond_cells()

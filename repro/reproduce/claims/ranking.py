@@ -1,0 +1,105 @@
+"""The ranking claims: QG-G4 lowest CR, highest SR, most equilibria (Table III).
+
+Each uses `stats.rank_test`, so the same test can be run per protocol preset.
+"""
+
+from __future__ import annotations
+
+from ...methods import game_models, methods
+from . import stats
+from .common import (
+    NO_EFFECT,
+    TABLE,
+    paper_scenarios,
+    row,
+    suffix,
+)
+from .record import Claim
+from .stats import Count
+
+
+def qg_g4_best(rows) -> list[Claim]:
+    """QG-G4 has the fewest collisions and the highest SR (Table III, bold)."""
+    claims = []
+    for index, s in enumerate(paper_scenarios()):
+        members = [r for r in rows if r.scenario == s and r.section == "paper"]
+        results = []
+        for quantity, lower, count in (
+            ("collision_rate", True, lambda r: r.collisions),
+            ("success_rate", False, lambda r: r.successes),
+        ):
+            counts = {r.method: Count(count(r), r.episodes) for r in members}
+            target = next(r for r in members if r.method == "qg-g4")
+            effects = {
+                r.method: (target.paper_value(quantity), r.paper_value(quantity))
+                for r in members
+            }
+            results.append(
+                stats.rank_test(
+                    "qg-g4", counts, lower=lower, quantity=quantity, effects=effects
+                )
+            )
+        statuses = [r.status for r in results]
+        status = (
+            "not reproduced"
+            if "not reproduced" in statuses
+            else "underpowered"
+            if "underpowered" in statuses
+            else "reproduced"
+        )
+        claims.append(
+            Claim(
+                f"C14{suffix(index)}",
+                f"{s}: QG-G4 has the lowest CR and the highest SR of the methods "
+                "in the paper's table, baselines included",
+                status,
+                " || ".join(r.describe() for r in results),
+                TABLE,
+                stats.RANKING_TEST,
+            )
+        )
+    return claims
+
+
+def qg_g4_equilibrium(rows) -> list[Claim]:
+    """QG-G4 "reaches Nash Equilibrium more often than other models"."""
+    claims = []
+    registry = methods()
+    for index, s in enumerate(paper_scenarios()):
+        members = [
+            r
+            for r in rows
+            if r.scenario == s and r.section == "paper" and r.method in game_models()
+        ]
+        counts = {r.method: Count(r.equilibrium_count, r.played) for r in members}
+        ranking = stats.rank_test("qg-g4", counts, lower=False, quantity="N.E. share")
+        blind = row(rows, s, "qg-g4-blind")
+        observes = registry["qg-g4"].traits.observes_iv
+        shares = ", ".join(f"{r.method} {r.equilibrium_share:.1%}" for r in members)
+        claims.append(
+            Claim(
+                f"C15{suffix(index)}",
+                f"{s}: QG-G4 reaches a Nash equilibrium (s01 or s10) more often "
+                "than the other game models",
+                ranking.status,
+                f"share of episodes ending in an equilibrium: {shares}; "
+                f"{ranking.describe()}. Against the 50/50 IV any EV that does not "
+                "see the IV's action ends in an equilibrium with probability 1/2 "
+                "exactly, whatever its circuit (P = P_EV(0)/2 + P_EV(1)/2); the "
+                f"same QG-G4 circuit with the IV's gate drawn blind: "
+                f"{blind.equilibrium_share:.1%} of {blind.played}. "
+                + (
+                    "QG-G4 reads the IV's behaviour before it decides, and that "
+                    "is where its advantage comes from"
+                    if observes
+                    else "QG-G4 does not read the IV here"
+                ),
+                "episodes.parquet columns ev_action, iv_action; table.csv "
+                "equilibrium_share",
+                stats.RANKING_TEST.replace("at the paper's rates", NO_EFFECT),
+                qualifier="from observing the IV"
+                if observes and ranking.status == "reproduced"
+                else "",
+            )
+        )
+    return claims

@@ -1,0 +1,194 @@
+"""Claims decided on a run's results table (`ResultRow`s): the paper's text.
+
+The paper's scenarios are those of `paper.SCENARIO_METHODS`; game models are
+read from the method registry (`repro.methods`), never listed here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+import qgame
+
+from ... import paper
+from ...metrics import Z_95, wilson_interval
+from ..table import pct
+from . import stats
+from .common import (
+    INSIDE,
+    joint,
+    paper_scenarios,
+    row,
+    suffix,
+)
+from .record import Claim
+from .stats import ALPHA, TARGET_POWER, Count
+
+COR_MP_STUCK_SCENARIO = "merging"  # the paper: "In the merging scenario, ... stuck"
+
+
+def qg_u1_1_first_action(rows) -> Claim:
+    analytic = {s: float(joint("qg-u1-1", s).sum(axis=1)[0]) for s in paper_scenarios()}
+    simulated = {s: row(rows, s, "qg-u1-1").ev_first_share for s in paper_scenarios()}
+    ok = bool(np.allclose(list(analytic.values()), 1.0)) and all(
+        v == 1.0 for v in simulated.values()
+    )
+    return Claim(
+        "C02",
+        "Under QG-U1-1 the EV always takes its first action (merge / accelerate)",
+        "reproduced" if ok else "not reproduced",
+        "P(EV first action): analytic "
+        + ", ".join(f"{k} {v:g}" for k, v in analytic.items())
+        + "; share of simulated episodes "
+        + ", ".join(f"{k} {v:.3f}" for k, v in simulated.items()),
+        "python -m qgame probs --model qg-u1-1; tests/regression",
+        "exact: any episode with the other action refutes it",
+    )
+
+
+def qg_u1_2_equals_cg_epd(rows, table) -> list[Claim]:
+    same = all(
+        np.array_equal(joint("qg-u1-2", s), joint("cg-epd", s))
+        for s in paper_scenarios()
+    )
+    sims = []
+    for s in paper_scenarios():
+        a, b = row(rows, s, "qg-u1-2"), row(rows, s, "cg-epd")
+        sims.append(f"{s}: CR {pct(a.collision_rate)} vs {pct(b.collision_rate)}")
+    claims = [
+        Claim(
+            "C03",
+            "QG-U1-2 behaves like CG-EPD (uniform over the four states)",
+            "reproduced" if same else "not reproduced",
+            "joint distributions identical (1/4 each) in both games; simulated "
+            "with shared seeds: " + "; ".join(sims),
+            "python -m qgame probs --model qg-u1-2; tests/qgame/test_models.py",
+            "exact comparison of the two joint distributions",
+        )
+    ]
+    n = paper.ASSUMED_EPISODES
+    for index, s in enumerate(paper_scenarios()):
+        p1, p2 = table[(s, "qg-u1-2")], table[(s, "cg-epd")]
+        z_cr = stats.two_proportion_z(p1.collision_rate, p2.collision_rate, n, n)
+        z_sr = stats.two_proportion_z(p1.success_rate, p2.success_rate, n, n)
+        agree = abs(z_cr) < Z_95 and abs(z_sr) < Z_95
+        claims.append(
+            Claim(
+                f"C04{suffix(index)}",
+                f"{s}: the paper's rates for QG-U1-2 and CG-EPD, two methods "
+                "with the same decision distribution, agree within sampling error",
+                "reproduced" if agree else "inconsistent within the paper",
+                f"paper CR {pct(p1.collision_rate)} vs {pct(p2.collision_rate)} "
+                f"(z = {z_cr:.2f}), SR {pct(p1.success_rate)} vs "
+                f"{pct(p2.success_rate)} (z = {z_sr:.2f}); n = {n} per cell assumed",
+                "repro/reproduce/claims/stats.py::two_proportion_z; repro/paper.py",
+                "two-sided pooled two-proportion z-test at 5 % on each rate",
+            )
+        )
+    return claims
+
+
+def cg_ms_state(rows) -> list[Claim]:
+    """CG-MS "often ends up in s00" (Eqs. 15, 16), in every paper scenario."""
+    claims = []
+    for index, s in enumerate(paper_scenarios()):
+        ms = qgame.mixed_strategy(qgame.GAMES[s])
+        uniform = np.outer([ms.ev_first, 1 - ms.ev_first], [0.5, 0.5])
+        mixed = ms.joint()
+        top = bool(np.isclose(uniform[0, 0], uniform.max()))
+        tied = ", tied" if np.isclose(uniform, uniform.max()).sum() > 1 else ""
+        r = row(rows, s, "cg-ms")
+        k, n = r.state_counts[0], r.played
+        p = stats.binomial_one_sided(Count(k, n), 0.25, lower=False)
+        power = stats.power_binomial(0.25, float(uniform[0, 0]), n)
+        if not top:
+            status = "not reproduced"
+        elif p < ALPHA:
+            status = "reproduced"
+        else:
+            status = "not reproduced" if power >= TARGET_POWER else "underpowered"
+        claims.append(
+            Claim(
+                f"C12{suffix(index)}",
+                f"{s}: CG-MS often ends in s00, the collision state",
+                status,
+                f"P(s00) = {uniform[0, 0]:.3f} with the 50/50 IV (the likeliest "
+                f"state{tied}), {mixed[0, 0]:.3f} with the mixed IV; simulated: "
+                f"s00 in {k} of {n} episodes (p = {p:.3g} against 1/4, "
+                f"power {power:.2f})",
+                "python -m qgame probs --model cg-ms; table.csv",
+                "exact for the distribution; one-sided exact binomial test of the "
+                f"simulated s00 share against the uniform 1/4 at α = {ALPHA}",
+            )
+        )
+    return claims
+
+
+def cg_ms_iv_policy(rows) -> Claim:
+    parts, fits, undecided = [], {}, []
+    for s in paper_scenarios():
+        ref = row(rows, s, "cg-ms").paper.collision_rate
+        fits[s] = []
+        for iv in ("uniform", "mixed"):
+            r = row(rows, s, "cg-ms", iv)
+            low, high = r.collision_rate_ci
+            if low - 1e-9 <= ref <= high + 1e-9:
+                fits[s].append(iv)
+            parts.append(
+                f"{s} IV {iv}: ours {pct(r.collision_rate)} [{pct(low)}, "
+                f"{pct(high)}], calibration predicts {pct(r.predicted_collision_rate)}"
+            )
+        parts.append(f"{s} paper {pct(ref)}")
+        if len(fits[s]) == 2:
+            undecided.append(s)
+    if undecided:
+        status = "underpowered"
+    elif all("uniform" in v for v in fits.values()):
+        status = "reproduced"
+    elif any(v == ["mixed"] for v in fits.values()):
+        status = "inconsistent within the paper"
+    else:
+        status = "not reproduced"
+    fitted = "; ".join(
+        f"{s} fits: {', '.join(v) or 'neither'}" for s, v in fits.items()
+    )
+    return Claim(
+        "C13",
+        "The CG-MS rows were obtained with the IV the text describes (50/50)",
+        status,
+        "; ".join(parts)
+        + f". {fitted}"
+        + (
+            f"; at this size the two IVs cannot be told apart in {', '.join(undecided)}"
+            if undecided
+            else ""
+        ),
+        "python -m repro reproduce (rows cg-ms and cg-ms (IV mixed) of table.md)",
+        INSIDE + ", for each IV; underpowered when both IVs fit",
+    )
+
+
+def cor_mp_stuck(rows) -> Claim:
+    r = row(rows, COR_MP_STUCK_SCENARIO, "cor-mp")
+    share = r.failures / r.episodes if r.episodes else math.nan
+    low, high = wilson_interval(r.failures, r.episodes)
+    if share >= 0.01:
+        status = "reproduced"
+    elif high < 0.01:
+        status = "not reproduced"
+    else:
+        status = "underpowered"
+    return Claim(
+        "C17",
+        f"COR-MP is conservative in {COR_MP_STUCK_SCENARIO} and the EV is "
+        "sometimes stuck",
+        status,
+        f"our COR-MP reconstruction: failure (stuck or timed out) in {r.failures} "
+        f"of {r.episodes} ({pct(share)}, 95 % interval [{pct(low)}, {pct(high)}]), "
+        f"EV first action (merge) in {r.ev_first_share:.1%} of episodes",
+        f"python -m repro run --method cor-mp --scenario {COR_MP_STUCK_SCENARIO}",
+        "'sometimes': at least 1 % of episodes; not reproduced when the Wilson "
+        "upper bound is below 1 %, underpowered when the interval straddles it",
+    )

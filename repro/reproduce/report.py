@@ -1,0 +1,117 @@
+"""report.html: one self-contained page with the table, the claims and the figures."""
+
+from __future__ import annotations
+
+import base64
+import html
+from pathlib import Path
+
+from .. import files
+from ..sweeps import load_sweep, shipped_sweeps
+from .claims import STATUSES, Claim, power_banner
+from .cli import Settings
+from .table import QUANTITIES, ResultRow, num, pct
+
+
+def write_report(
+    path: Path,
+    settings: Settings,
+    rows: list[ResultRow],
+    figure_paths: list[Path],
+    claim_rows: list[Claim],
+) -> None:
+    """One self-contained HTML page: the table, the figures inline, the claims."""
+    banner = power_banner(claim_rows)
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'>",
+        f"<title>Reproduction {html.escape(settings.run)}</title>",
+        "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
+        "table{border-collapse:collapse;font-size:13px}"
+        "td,th{border:1px solid #bbb;padding:3px 6px}img{max-width:100%}"
+        ".flag{color:#b00;font-weight:bold}"
+        ".banner{background:#fff3cd;border:1px solid #d39e00;padding:6px}</style>"
+        "</head><body>",
+        f"<h1>Reproduction of the paper's evaluation: run "
+        f"<code>{html.escape(settings.run)}</code></h1>",
+    ]
+    if banner:
+        parts.append(f"<p class='banner'>{html.escape(banner)}</p>")
+    parts += [
+        f"<p>{settings.episodes} episodes per cell, root seed {settings.seed}; "
+        f"calibration {settings.calibration_episodes} episodes per joint action.</p>",
+        "<h2>Results table (the paper's Table III)</h2>",
+        _html_table([r for r in rows if r.section != "beyond"]),
+    ]
+    beyond = [r for r in rows if r.section == "beyond"]
+    if beyond:
+        parts += [
+            "<h2>Beyond the paper</h2><p>Scenarios the paper has no rows for "
+            "(ours only).</p>",
+            _html_table(beyond),
+        ]
+    parts.append(
+        "<h2>Claims</h2><table><tr><th>id</th><th>claim</th><th>status</th>"
+        "<th>test</th><th>numbers</th><th>shown by</th></tr>"
+    )
+    for c in claim_rows:
+        status = c.status + (f" ({c.qualifier})" if c.qualifier else "")
+        parts.append(
+            f"<tr><td>{c.id}</td><td>{html.escape(c.claim)}</td>"
+            f"<td>{html.escape(status)}</td><td>{html.escape(c.test)}</td>"
+            f"<td>{html.escape(c.numbers)}</td>"
+            f"<td><code>{html.escape(c.evidence)}</code></td></tr>"
+        )
+    counts = {s: sum(c.status == s for c in claim_rows) for s in STATUSES}
+    parts.append(
+        "</table><p>"
+        + ", ".join(f"{n} {html.escape(s)}" for s, n in counts.items())
+        + "</p><h2>Figures</h2>"
+    )
+    for figure in figure_paths:
+        parts.append(f"<h3>{html.escape(figure.stem)}</h3>{_inline_png(figure)}")
+    parts += sweep_section(Path(settings.sweeps_dir))
+    parts.append("</body></html>\n")
+    files.write_text(path, "\n".join(parts))
+
+
+def sweep_section(sweeps_dir: Path) -> list[str]:
+    """HTML for the shipped sweeps: a finished one's figure inline, else its command."""
+    parts = ["<h2>Sweeps</h2>"]
+    for name in shipped_sweeps():
+        figure = sweeps_dir / name / f"{name}.png"
+        description = html.escape(load_sweep(name).description)
+        parts.append(f"<h3>{html.escape(name)}: {description}</h3>")
+        if figure.is_file():
+            parts.append(_inline_png(figure))
+        else:
+            parts.append(
+                f"<p>not run yet: <code>python -m repro sweep --config "
+                f"{html.escape(name)}</code> writes "
+                f"<code>{html.escape(str(figure))}</code></p>"
+            )
+    return parts
+
+
+def _inline_png(path: Path) -> str:
+    """An <img> carrying the PNG at `path` itself (the page stays self-contained)."""
+    data = base64.b64encode(path.read_bytes()).decode()
+    return f"<img alt='{html.escape(path.stem)}' src='data:image/png;base64,{data}'>"
+
+
+def _html_table(rows: list[ResultRow]) -> str:
+    head = (
+        "<table><tr><th>scenario</th><th>method</th><th>source</th><th>n</th>"
+        "<th>CR ours [95% CI]</th><th>CR paper</th><th>SR ours [95% CI]</th>"
+        "<th>SR paper</th><th>HD ours m</th><th>HD paper m</th></tr>"
+    )
+    body = []
+    for r in rows:
+        cells = [r.scenario, html.escape(r.label), r.source, r.episodes]
+        for q, fmt in zip(QUANTITIES, (pct, pct, num), strict=True):
+            low, high = r.interval(q)
+            cells.append(f"{fmt(getattr(r, q))} [{fmt(low)}, {fmt(high)}]")
+            mark = " class='flag'" if r.outside(q) else ""
+            cells.append(f"<span{mark}>{fmt(r.paper_value(q))}</span>")
+        body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
+    note = "<p>Red: the paper's value lies outside our 95 % interval.</p>"
+    return head + "".join(body) + "</table>" + note
