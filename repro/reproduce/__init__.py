@@ -3,12 +3,12 @@
 The rooms: `cells` (the grid), `cli` (options and settings), `run` (the
 orchestration and `main`), `table` (typed result rows, Markdown and CSV),
 `claims` (the paper's claims, checked), `figures`, `report` (HTML) and
-`manifest` (run identity and manifest).
+`manifest` (run identity and manifest). `claims`, `figures` and `report`
+need the optional extras `analysis` and `plots` and are imported when used.
 """
 
 from .cells import ABLATIONS, Cell, all_cells, beyond_cells, paper_cells
 from .cli import ReproduceError, Settings, add_arguments, settings_from_args
-from .report import sweep_section
 from .run import main, run
 from .table import ResultRow, table_rows
 
@@ -25,6 +25,5 @@ __all__ = [
     "paper_cells",
     "run",
     "settings_from_args",
-    "sweep_section",
     "table_rows",
 ]

@@ -24,11 +24,9 @@ from ..chunks import grid
 from ..config import SCENARIOS, load_config
 from ..methods import get_method
 from ..runner import run_tasks
-from . import claims, figures
 from .cells import Cell, all_cells
 from .cli import ReproduceError, Settings, settings_from_args
 from .manifest import _check_resumable, _manifest
-from .report import write_report
 from .table import ResultRow, table_rows, write_table
 
 
@@ -83,6 +81,10 @@ def run(settings: Settings, *, progress: bool | None = None) -> dict:
     episodes = pq.read_table(out / "episodes" / "episodes.parquet").to_pylist()
     rows = table_rows(cells, summary, episodes, calibration)
     write_table(rows, out)
+
+    # the figures and the claims need the optional extras plots and analysis
+    from . import claims, figures
+    from .report import write_report
 
     figure_paths = figures.write_all(out / "figures", rows, calibration)
     claim_rows = claims.evaluate(rows)
@@ -155,6 +157,8 @@ def main(args: argparse.Namespace) -> int:
     manifest = run(settings, progress=True)
     out = settings.out
     print((out / "table.md").read_text())
+    from . import claims
+
     banner = claims.power_banner(claims.read_json(out / "claims.json"))
     if banner:
         print(banner)

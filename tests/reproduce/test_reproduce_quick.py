@@ -18,8 +18,9 @@ from rerun.chunk import RrdReader
 
 from repro import cli, paper
 from repro.config import SCENARIOS
-from repro.reproduce import all_cells, beyond_cells, sweep_section
+from repro.reproduce import all_cells, beyond_cells
 from repro.reproduce.claims import STATUSES
+from repro.reproduce.report import sweep_section
 from repro.sweeps import shipped_sweeps
 
 EPISODES = 3
