@@ -66,8 +66,8 @@ def u1_expected_payoff():
     fig, ax = plt.subplots(figsize=(7, 5))
     image = ax.pcolormesh(thetas, gammas, grid, shading="auto", cmap="magma")
     fig.colorbar(image, label="E[u_EV]")
-    ax.plot(np.pi / 2, 0.0, "c^", ms=10, clip_on=False, label="QG-U1-1 (maximum)")
-    ax.plot(0.0, np.pi / 2, "wv", ms=10, clip_on=False, label="QG-U1-2")
+    ax.plot(np.pi / 2, 0.0, "c^", ms=10, mec="k", label="QG-U1-1 (maximum)")
+    ax.plot(0.0, np.pi / 2, "wv", ms=10, mec="k", label="QG-U1-2 (a minimum)")
     ax.set_xlim(-0.1, np.pi + 0.1)  # room for the markers on the map's edges
     ax.set_ylim(-0.08, np.pi / 2 + 0.08)
     ax.set_xlabel("θ_EV (rad)")

@@ -39,7 +39,7 @@ class ResultRow(CellResult):
     label: str
     section: str  # "paper", "ablation" or "beyond" (cells.SECTIONS)
     paper: PaperRow | None
-    mean_headway_ci: tuple[float, float]
+    mean_headway_m_ci: tuple[float, float]
     headway_sd_m: float
     ev_first_share: float
     state_counts: tuple[int, int, int, int]
@@ -70,9 +70,7 @@ class ResultRow(CellResult):
 
     def interval(self, quantity: str) -> tuple[float, float]:
         """Our 95 % interval of `quantity` (one of QUANTITIES)."""
-        return getattr(
-            self, f"{quantity}_ci" if quantity in QUANTITIES[:2] else "mean_headway_ci"
-        )
+        return getattr(self, f"{quantity}_ci")
 
     def paper_value(self, quantity: str) -> float | None:
         return None if self.paper is None else getattr(self.paper, quantity)
@@ -107,7 +105,7 @@ def result_row(
         label=cell.label,
         section=cell.section,
         paper=ref,
-        mean_headway_ci=mean_interval(headways),
+        mean_headway_m_ci=mean_interval(headways),
         headway_sd_m=_sd(headways),
         ev_first_share=_share(members, "ev_action", 0),
         state_counts=counts,

@@ -51,7 +51,7 @@ def row(cell, n: int, collision_rate: float, success_rate: float, **extra) -> Re
         label=cell.label,
         section=cell.section,
         paper=ref,
-        mean_headway_ci=(headway - 0.5, headway + 0.5),
+        mean_headway_m_ci=(headway - 0.5, headway + 0.5),
         headway_sd_m=8.0,
         ev_first_share=1.0 if cell.method == "qg-u1-1" else 0.5,
         state_counts=_state_counts(cell, n),

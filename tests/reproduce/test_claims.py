@@ -152,6 +152,9 @@ def test_table_rows_follow_the_interval_and_the_power(rows):
 
 def test_c16_calibration_prediction_outside_the_interval(rows):
     assert status(rows, "C16a") == "reproduced"
+    near_zero = replace(rows, "merging", "qg-g4", collision_rate=0.001)
+    assert status(near_zero, "C16a") == "reproduced"
+    assert status(synthetic_rows(20), "C16a") == "underpowered"
     off = replace(rows, "merging", "cg-epd", predicted_collision_rate=0.6)
     assert status(off, "C16a") == "not reproduced"
 
@@ -247,6 +250,10 @@ def test_markdown_keeps_kets_and_says_underpowered_first(tmp_path):
 def test_power_and_detectable_difference():
     assert stats.detectable_difference(0.5, 1000) < 0.05
     assert stats.detectable_difference(0.5, 50) > 0.15
+    assert stats.detectable_difference(0.5, 3) == 0.5  # nothing is detectable
+    # near 0 a deviation downwards is at most the rate itself
+    assert stats.detectable_difference(0.001, 1000) < 0.01
+    assert stats.detectable_difference(0.001, 20) > 0.05
     assert stats.power_one_sided(0.013, 0.079, 1000, 1000, lower=True) > 0.99
     assert stats.power_one_sided(0.028, 0.031, 1000, 1000, lower=True) < 0.2
     assert stats.power_one_sided(0.1, 0.05, 1000, 1000, lower=True) == stats.ALPHA

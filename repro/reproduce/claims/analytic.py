@@ -80,7 +80,7 @@ def classical_ten(resolution: int = 181) -> Claim:
         f"|ψ0|² {'uniform' if psi0 == 'uniform' else '= |10>'}: max {best:.2f}"
         + (
             ", 10 at (θ_EV, θ_IV) = "
-            + ", ".join(f"({a / np.pi:.2g}π, {b / np.pi:.2g}π)" for a, b in points)
+            + ", ".join(f"({_angle(a)}, {_angle(b)})" for a, b in points)
             if points
             else ""
         )
@@ -98,6 +98,11 @@ def classical_ten(resolution: int = 181) -> Claim:
         "repro/reproduce/claims/analytic.py::classical_ten",
         GRID + f" ({resolution} × {resolution} strategy pairs per initial state)",
     )
+
+
+def _angle(value: float) -> str:
+    share = value / np.pi
+    return "0" if share == 0 else "π" if np.isclose(share, 1) else f"{share:.3g}π"
 
 
 def best_ev_gate() -> Claim:

@@ -70,7 +70,7 @@ def headways(rows) -> list[Claim]:
         inside = [r for r in members if r.outside("mean_headway_m") is False]
         parts = [
             f"{r.method}: ours {r.mean_headway_m:.2f} m "
-            f"[{r.mean_headway_ci[0]:.2f}, {r.mean_headway_ci[1]:.2f}], paper "
+            f"[{r.mean_headway_m_ci[0]:.2f}, {r.mean_headway_m_ci[1]:.2f}], paper "
             f"{r.paper.mean_headway_m:.2f} m"
             for r in members
         ]

@@ -104,7 +104,9 @@ def detectable_difference(
 ) -> float:
     """The smallest deviation from a rate p0 that a two-sided level-alpha test
     on n trials detects with `power`, in the harder of the two directions
-    (normal approximation; 1.0 when some direction has no detectable one)."""
+    (normal approximation). A direction in which no deviation within [0, 1] is
+    detectable counts with all its room (p0 or 1 - p0): the rate cannot be
+    further off than that that way."""
     if n < 1:
         return 1.0
     z_a, z_b = z_quantile(1 - alpha / 2), z_quantile(power)
@@ -119,7 +121,8 @@ def detectable_difference(
         if room <= 0:
             continue
         if margin(room, sign) < 0:
-            return 1.0
+            worst = max(worst, room)
+            continue
         low, high = 0.0, room
         for _ in range(60):
             mid = (low + high) / 2
