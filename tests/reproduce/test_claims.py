@@ -6,7 +6,7 @@ import json
 import time
 
 import pytest
-from conftest import consistent_paper_table, replace, synthetic_rows
+from synthetic import consistent_paper_table, replace, synthetic_rows
 
 from repro import paper
 from repro.reproduce import claims

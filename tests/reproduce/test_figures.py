@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import replace
+from synthetic import replace
 
 from repro.reproduce import figures
 

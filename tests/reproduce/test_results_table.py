@@ -6,7 +6,7 @@ import csv
 import dataclasses
 
 import pytest
-from conftest import replace
+from synthetic import replace
 
 from repro import paper
 from repro.config import SCENARIOS
@@ -54,7 +54,8 @@ def test_paper_cells_cover_the_papers_scenarios_only():
 def test_scenarios_without_paper_rows_run_every_paper_method(monkeypatch):
     monkeypatch.setattr(grid, "SCENARIOS", (*SCENARIOS, "elsewhere"))
     beyond = grid.beyond_cells()
-    assert {c.scenario for c in beyond} == {"elsewhere"}
+    expected = {s for s in (*SCENARIOS, "elsewhere") if s not in paper.SCENARIO_METHODS}
+    assert {c.scenario for c in beyond} == expected
     assert {c.section for c in beyond} == {"beyond"}
     methods = [c.method for c in beyond if c.iv_policy == paper.IV_POLICY]
     assert set(grid.paper_methods()) <= set(methods)
