@@ -101,6 +101,12 @@ def test_ranking_is_a_reusable_test():
     )
 
 
+def test_c02_one_episode_with_the_other_action_refutes_it(rows):
+    assert status(rows, "C02") == "reproduced"
+    other = replace(rows, "roundabout", "qg-u1-1", ev_first_share=0.999)
+    assert status(other, "C02") == "not reproduced"
+
+
 # C15: equilibria, and where they come from
 
 
@@ -127,7 +133,9 @@ def test_c13_uniform_fit_is_reproduced_and_mixed_only_is_inconsistent(rows):
 
 def test_c13_underpowered_when_both_ivs_fit(rows):
     both = replace(rows, "roundabout", "cg-ms", "mixed", collision_rate=0.29)
-    assert status(both, "C13") == "underpowered"
+    claim = by_id(both)["C13"]
+    assert claim.status == "underpowered"
+    assert "smallest detectable deviation" in claim.numbers
 
 
 # C12: CG-MS often in s00

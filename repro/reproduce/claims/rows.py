@@ -41,6 +41,15 @@ def calibration_predictions(rows) -> list[Claim]:
         status = "not reproduced" if not (ok and parts) else "reproduced"
         if status == "reproduced" and not powered:
             status = "underpowered"
+        mdd = max(
+            (
+                stats.detectable_difference(r.predicted_collision_rate, r.episodes)
+                for r in rows
+                if r.scenario == s and r.predicted_collision_rate is not None
+            ),
+            default=1.0,
+        )
+        parts.append(f"largest smallest-detectable deviation {100 * mdd:.1f} points")
         claims.append(
             Claim(
                 f"C16{suffix(index)}",

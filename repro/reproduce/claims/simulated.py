@@ -142,7 +142,10 @@ def cg_ms_iv_policy(rows) -> Claim:
             )
         parts.append(f"{s} paper {pct(ref)}")
         if len(fits[s]) == 2:
-            undecided.append(s)
+            mdd = stats.detectable_difference(ref, row(rows, s, "cg-ms").episodes)
+            undecided.append(
+                f"{s} (smallest detectable deviation {100 * mdd:.1f} points)"
+            )
     if undecided:
         status = "underpowered"
     elif all("uniform" in v for v in fits.values()):
