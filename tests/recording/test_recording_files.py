@@ -9,6 +9,7 @@ from conftest import METHODS, read_rrd, record, simulate
 
 from repro import recording
 from repro.methods import get_method
+from repro.scenarios import SCENARIO_CLASSES
 
 RERUN = Path(sys.executable).with_name("rerun")
 
@@ -46,9 +47,9 @@ def test_episode_path_follows_the_runner_layout(recorded):
     assert recorded[0].path.parts[-3:] == path.parts[-3:]
 
 
-def test_rrd_verify_passes_for_both_scenarios_and_every_method(recorded):
+def test_rrd_verify_passes_for_every_scenario_and_every_method(recorded):
     covered = {(c.result.scenario, c.result.method) for c in recorded}
-    assert covered == {(s, m) for s in ("merging", "roundabout") for m in METHODS}
+    assert covered == {(s, m) for s in SCENARIO_CLASSES for m in METHODS}
     done = _rerun("rrd", "verify", *(c.path for c in recorded))
     assert done.returncode == 0, done.stderr
 

@@ -140,3 +140,12 @@ def test_no_code_outside_a_scenario_module_asks_which_scenario_it_has():
                 if names[name] != module
             ]
     assert offenders == []
+
+
+def test_no_module_in_repro_is_over_400_lines():
+    sizes = {
+        name: len(path.read_text().splitlines())
+        for name, path in MODULES.items()
+        if name.startswith("repro")
+    }
+    assert {name: n for name, n in sizes.items() if n > 400} == {}

@@ -96,3 +96,14 @@ def test_runs_under_a_preset_do_not_depend_on_worker_count(tmp_path):
     run_tasks(tasks, config, tmp_path / "w2", workers=2, progress=False)
     one = (tmp_path / "w1" / "episodes.parquet").read_bytes()
     assert one == (tmp_path / "w2" / "episodes.parquet").read_bytes()
+
+
+def test_the_fit_distance_is_zero_at_the_fitted_row_and_grows_away():
+    from repro import paper
+    from repro.protocol_fit import METHOD, SCENARIO, z_distance
+
+    row = paper.RESULTS[(SCENARIO, METHOD)]
+    at = z_distance(row.collision_rate, row.success_rate, 400)
+    near = z_distance(row.collision_rate + 0.01, row.success_rate, 400)
+    far = z_distance(row.collision_rate + 0.05, row.success_rate - 0.05, 400)
+    assert at == 0.0 < near < far
