@@ -6,12 +6,15 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..config import ConfigError, resolve_protocol
 from ..runner import RunError
 
 FULL_EPISODES = 1000  # per cell: 95 % Wilson half-width <= 3.1 points at any rate
 FULL_CALIBRATION_EPISODES = 500  # per forced joint action and scenario
 QUICK_EPISODES = 50
 QUICK_CALIBRATION_EPISODES = 20
+ROBUST_FULL = 400  # per cell and uncertainty preset (robustness section)
+ROBUST_QUICK = 20
 RRD_MODES = ("all", "failures", "none")
 
 
@@ -33,6 +36,8 @@ class Settings:
     rrd: str = "all"
     workers: int | None = None
     sweeps_dir: str = "sweeps_out"
+    protocol: str | None = None  # preset of the main grid (None: the paper's)
+    robustness_episodes: int = 0  # per cell and uncertainty preset (0: no section)
 
     @property
     def out(self) -> Path:
@@ -70,6 +75,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--workers", type=int, default=None, help="processes (default: all cores)"
     )
     parser.add_argument(
+        "--protocol",
+        default=None,
+        help="protocol preset of the main grid (default: paper; "
+        "python -m repro protocols lists them)",
+    )
+    parser.add_argument(
+        "--robustness-episodes",
+        type=int,
+        default=None,
+        help=f"episodes per cell of the robustness section (default "
+        f"{ROBUST_FULL}, {ROBUST_QUICK} with --quick; 0 skips it)",
+    )
+    parser.add_argument(
         "--sweeps-dir",
         default="sweeps_out",
         help="where finished sweeps are read for the report (default: sweeps_out)",
@@ -94,6 +112,16 @@ def settings_from_args(args: argparse.Namespace) -> Settings:
         raise ReproduceError(f"--workers: must be >= 1, got {args.workers}")
     if args.seed < 0:
         raise ReproduceError(f"--seed: must be >= 0, got {args.seed}")
+    robustness = args.robustness_episodes
+    if robustness is None:
+        robustness = ROBUST_QUICK if args.quick else ROBUST_FULL
+    if robustness < 0:
+        raise ReproduceError(f"--robustness-episodes: must be >= 0, got {robustness}")
+    if args.protocol is not None:
+        try:
+            resolve_protocol(args.protocol)
+        except ConfigError as error:
+            raise ReproduceError(f"--protocol: {error}") from None
     return Settings(
         run=args.run or ("quick" if args.quick else "full"),
         episodes=episodes,
@@ -105,4 +133,6 @@ def settings_from_args(args: argparse.Namespace) -> Settings:
         rrd=args.rrd,
         workers=args.workers,
         sweeps_dir=args.sweeps_dir,
+        protocol=args.protocol,
+        robustness_episodes=robustness,
     )

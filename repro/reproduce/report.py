@@ -69,6 +69,15 @@ def write_report(
     )
     for figure in figure_paths:
         parts.append(f"<h3>{html.escape(figure.stem)}</h3>{_inline_png(figure)}")
+    robustness = path.parent / "robustness.md"
+    if robustness.is_file():
+        parts += [
+            "<h2>Robustness under uncertainty</h2><p>Every method under the "
+            "uncertainty presets, with the ranking claims tested per preset "
+            "(the figures fig_robustness and fig_calibration_&lt;preset&gt; above)."
+            "</p>",
+            f"<pre>{html.escape(robustness.read_text())}</pre>",
+        ]
     parts += sweep_section(Path(settings.sweeps_dir))
     parts.append("</body></html>\n")
     files.write_text(path, "\n".join(parts))

@@ -39,7 +39,7 @@ def run(settings: Settings, *, progress: bool | None = None) -> dict:
     load_start = os.getloadavg()
     cells = all_cells()
     _check_methods(cells)
-    config = load_config(settings.config_path)
+    config = load_config(settings.config_path, settings.protocol)
     out = settings.out
     out.mkdir(parents=True, exist_ok=True)
     _check_resumable(out, settings, config)
@@ -83,14 +83,20 @@ def run(settings: Settings, *, progress: bool | None = None) -> dict:
     write_table(rows, out)
 
     # the figures and the claims need the optional extras plots and analysis
-    from . import claims, figures
+    from . import claims, figures, robustness
     from .report import write_report
+    from .robustness import run_robustness
 
     figure_paths = figures.write_all(out / "figures", rows, calibration)
     claim_rows = claims.evaluate(rows)
     claims.write_markdown(claim_rows, out / "claims.md")
     files.write_json(out / "claims.json", [c.to_dict() for c in claim_rows])
     run_rrd = _record_run(settings, rows, config)
+    robust = []
+    if settings.robustness_episodes:
+        robust = run_robustness(settings, progress=progress)
+        robustness.write_tables(robust, out)
+        figure_paths += robustness.write_figures(robust, out)
     write_report(out / "report.html", settings, rows, figure_paths, claim_rows)
     manifest = _manifest(settings, config, started, tasks, summary, run_rrd)
     manifest["machine"]["load_average_1min"] = {

@@ -25,12 +25,16 @@ from repro.sweeps import shipped_sweeps
 
 EPISODES = 3
 CALIBRATION_EPISODES = 2
+ROBUSTNESS_EPISODES = 2
 FIGURES = (
     "fig_state_probabilities",
     "fig_u1_expected_payoff",
     "fig_gate_pairs",
     "fig_calibration",
     "fig_rates",
+    "fig_robustness",
+    "fig_calibration_uncertain",
+    "fig_calibration_paper-calibrated",
 )
 REQUIRED_CLAIMS = ("C01", "C02", "C03", "C04a", "C04b", "C05", "C07", "C13")
 REQUIRED_CLAIMS += ("C12a", "C12b", "C14a", "C14b", "C15a", "C15b", "C16a", "C16b")
@@ -55,6 +59,8 @@ def _argv(tmp: Path, seed: int = 0) -> list[str]:
         "2",
         "--sweeps-dir",
         str(tmp / "sweeps_out"),
+        "--robustness-episodes",
+        str(ROBUSTNESS_EPISODES),
     ]
 
 
@@ -191,3 +197,21 @@ def test_another_seed_in_the_same_run_directory_is_refused(quick, capsys):
     tmp, _, _ = quick
     assert cli.main(_argv(tmp, seed=5)) == 2
     assert "another seed or config" in capsys.readouterr().err
+
+
+def test_robustness_covers_every_method_under_each_preset(quick):
+    from repro.methods import methods
+    from repro.reproduce.robustness import PRESETS
+
+    _, out, _ = quick
+    with (out / "robustness.csv").open() as stream:
+        rows = list(csv.DictReader(stream))
+    cells = {(r["preset"], r["scenario"], r["method"]) for r in rows}
+    expected = {
+        (p, s, m) for p in PRESETS for s in paper.SCENARIO_METHODS for m in methods()
+    }
+    assert cells == expected
+    assert all(int(r["episodes"]) == ROBUSTNESS_EPISODES for r in rows)
+    text = (out / "robustness.md").read_text()
+    assert all(f"## Preset `{p}`" in text for p in PRESETS)
+    assert "one-sided Fisher exact" in text

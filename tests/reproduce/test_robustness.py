@@ -1,0 +1,46 @@
+"""The robustness section's ranking tests, on synthetic rows."""
+
+from __future__ import annotations
+
+from repro import paper
+from repro.metrics import CellResult
+from repro.reproduce.robustness import PRESETS, RobustnessRow, rankings
+
+
+def _row(preset, scenario, method, collisions, successes, n=400, equilibria=200):
+    result = CellResult(
+        scenario, method, "uniform", n, 0, collisions, successes,
+        n - collisions - successes, collisions / n, (0.0, 1.0), successes / n,
+        (0.0, 1.0), 10.0,
+    )  # fmt: skip
+    return RobustnessRow(
+        preset, result, equilibria, paper.RESULTS.get((scenario, method))
+    )
+
+
+def _statuses(rows):
+    return {(p, s, r.quantity): r.status for p, s, r in rankings(rows)}
+
+
+def test_a_clear_winner_is_reproduced_and_a_tie_is_not():
+    rows = []
+    for preset in PRESETS:
+        for scenario in paper.SCENARIO_METHODS:
+            rows += [
+                _row(preset, scenario, "qg-g4", 2, 390, equilibria=390),
+                _row(preset, scenario, "mobil", 60, 300),
+                _row(preset, scenario, "cg-epd", 100, 200),
+            ]
+    statuses = _statuses(rows)
+    assert set(statuses.values()) == {"reproduced"}
+    tied = [
+        _row(r.preset, r.result.scenario, "qg-g4", 60, 300)
+        if r.result.method == "qg-g4"
+        else r
+        for r in rows
+    ]
+    statuses = _statuses(tied)
+    # a tie at the paper's own tiny CR margin (2.8 % vs 3.1 %) cannot be decided
+    assert statuses[(PRESETS[0], "merging", "CR")] == "underpowered"
+    # with no paper margin the power is for 10 points, which 400 episodes have
+    assert statuses[(PRESETS[0], "merging", "SR")] == "not reproduced"
