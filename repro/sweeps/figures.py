@@ -30,27 +30,32 @@ ANNOTATE_MAX_CELLS = 100  # heatmap panels up to this size get their values writ
 def plot(sweep, records: list[dict], path: Path) -> Path:
     """Draw `records` (from `repro.sweeps.cell_records`) as the sweep's figure."""
     figure = dict(sweep.figure)
-    x, y = figure["x"], figure["y"]
+    x, y, facet = figure["x"], figure["y"], figure.get("facet")
     scenarios = _unique(r["scenario"] for r in records)
     xs = _unique(r["labels"][x] for r in records)
     ys = _unique(r["labels"][y] for r in records)
+    facets = _unique(r["labels"][facet] for r in records) if facet else [None]
+    panels = [(metric, value) for value in facets for metric in METRIC_TITLES]
     wide = figure["kind"] == "bars" and len(xs) * len(ys) > 12
     fig, axes = plt.subplots(
-        len(METRIC_TITLES),
+        len(panels),
         len(scenarios),
-        figsize=(5.2 * len(scenarios) * (1.5 if wide else 1), 8.0),
+        figsize=(5.2 * len(scenarios) * (1.5 if wide else 1), 4.0 * len(panels)),
         squeeze=False,
         constrained_layout=True,
     )
-    for row, metric in enumerate(METRIC_TITLES):
+    for row, (metric, value) in enumerate(panels):
         for col, scenario in enumerate(scenarios):
             values = {
                 (r["labels"][y], r["labels"][x]): r[metric]
                 for r in records
                 if r["scenario"] == scenario
+                and (facet is None or r["labels"][facet] == value)
             }
             ax = axes[row][col]
             title = f"{scenario}: {METRIC_TITLES[metric]}"
+            if facet:
+                title += f", {AXIS_TITLES.get(facet, facet)} = {value}"
             if figure["kind"] == "heatmap":
                 image = _heatmap(ax, values, xs, ys)
                 fig.colorbar(image, ax=ax, shrink=0.8)

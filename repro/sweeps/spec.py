@@ -30,7 +30,7 @@ SWEEP_DIR = Path(__file__).parent
 PARAM = "param."  # prefix of the family parameters' columns in the sweep table
 TOP_KEYS = ("description", "episodes", "seed", "base_config", "family", "params")
 TOP_KEYS += ("grid", "figure")
-FIGURE_KEYS = ("kind", "x", "y")
+FIGURE_KEYS = ("kind", "x", "y", "facet")
 FIGURE_KINDS = ("heatmap", "bars")
 SUMMARY_KEYS = ("scenario", "iv_policy", "episodes", "errors", "collisions")
 SUMMARY_KEYS += ("successes", "failures", "collision_rate", "success_rate")
@@ -237,13 +237,17 @@ def _figure(raw: dict, axes: tuple) -> tuple:
     for key in ("x", "y"):
         if raw.get(key) not in sizes:
             raise SweepError(f"figure.{key}: must name a grid axis, got {raw.get(key)}")
-    shown = {"scenario", raw["x"], raw["y"]}
+    facet = raw.get("facet")
+    if facet is not None and facet not in sizes:
+        raise SweepError(f"figure.facet: must name a grid axis, got {facet}")
+    shown = {"scenario", raw["x"], raw["y"], facet}
     for axis, size in sizes.items():
         if size > 1 and axis not in shown:
             raise SweepError(
                 f"figure: axis {axis!r} has {size} values but is not on the figure"
             )
-    return (("kind", kind), ("x", raw["x"]), ("y", raw["y"]))
+    chosen = (("kind", kind), ("x", raw["x"]), ("y", raw["y"]))
+    return chosen + ((("facet", facet),) if facet else ())
 
 
 def _override_key(key: str, base: RunConfig) -> None:

@@ -50,7 +50,8 @@ def test_sweep_files_are_validated_strictly(change, message):
 
 
 def test_shipped_sweeps_load_with_their_cell_counts():
-    assert sweeps.shipped_sweeps() == ["gate-pairs", "iv-policies", "qg-u1-gamma-theta"]
+    shipped = ["gate-pairs", "iv-policies", "qg-u1-gamma-theta", "uncertainty"]
+    assert sweeps.shipped_sweeps() == shipped
     assert len(sweeps.load_sweep("qg-u1-gamma-theta").cells()) == 5 * 9 * 2
     pairs = sweeps.load_sweep("sweeps/gate-pairs.toml").cells()
     assert len(pairs) == 25 * 2
@@ -100,3 +101,28 @@ def test_cli_sweep_reports_usage_errors_in_one_line(tmp_path, capsys):
     assert "no such file or shipped sweep 'nonesuch'" in capsys.readouterr().err
     assert main(["sweep", "--config", "gate-pairs", "--address", "auto"]) == 2
     assert "--address: only with --backend ray" in capsys.readouterr().err
+
+
+def test_a_faceted_figure_draws_one_panel_row_per_metric_and_facet(tmp_path):
+    import matplotlib.image
+
+    raw = {
+        **TINY,
+        "grid": {**TINY["grid"], "uncertainty.iv_switch_rate_hz": [0.0, 1.0]},
+        "figure": {**TINY["figure"], "facet": "uncertainty.iv_switch_rate_hz"},
+    }
+    sweep = sweeps.sweep_from_dict(raw, "faceted")
+    assert len(sweep.cells()) == 8
+    sweeps.run_sweep(sweep, tmp_path, workers=1)
+    image = matplotlib.image.imread(tmp_path / "faceted.png")
+    assert image.shape[0] > 1.5 * image.shape[1]  # four panel rows, one column
+    with pytest.raises(sweeps.SweepError, match="figure.facet: must name"):
+        sweeps.sweep_from_dict({**raw, "figure": {**raw["figure"], "facet": "x"}}, "b")
+
+
+def test_the_shipped_uncertainty_sweep_covers_every_method():
+    from repro.methods import methods
+
+    sweep = sweeps.load_sweep("uncertainty")
+    assert {c.method for c in sweep.cells()} == set(methods())
+    assert len(sweep.cells()) == len(methods()) * 3 * 3 * 2
