@@ -72,6 +72,8 @@ class Trace:
     iv: list[tuple[float, float, float, float, float]] = field(default_factory=list)
     decisions: list[tuple[float, Decision]] = field(default_factory=list)
     events: list[tuple[float, str, str]] = field(default_factory=list)  # t, level, text
+    perceived: list[tuple[float, ...]] = field(default_factory=list)  # t, x, y, heading
+    # of the IV as the EV perceived it at each decision (only when inexact)
     _targets: dict[str, tuple] = field(default_factory=dict, repr=False)
 
     def record(self, t: float, scene: Scene, accelerations: tuple[float, float]):
@@ -162,6 +164,9 @@ def run_episode(
             else:
                 seen = perception.observe(scene, window_acceleration)
                 decision = policy.decide(seen, ev_rng)
+                if trace is not None and seen is not scene:
+                    x, y = seen.iv.position
+                    trace.perceived.append((t, float(x), float(y), seen.iv.heading))
             n_decisions += 1
             first = first or decision
             if decision.ev_action != ev_choice:

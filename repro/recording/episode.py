@@ -98,7 +98,7 @@ def record_episode(
     def write() -> None:
         _log_properties(rec, result, config, scenario_name, method_params)
         log_road(rec, scenario_name)
-        _log_motion(rec, result, trace, index)
+        _log_motion(rec, result, trace, index, dt)
         _log_decisions(rec, trace, dt)
         _log_events(rec, result, trace, scenario)
 
@@ -141,7 +141,7 @@ def _log_properties(rec, result, config, scenario_name, method_params) -> None:
     )
 
 
-def _log_motion(rec, result: EpisodeResult, trace: Trace, index: list) -> None:
+def _log_motion(rec, result: EpisodeResult, trace: Trace, index: list, dt) -> None:
     arrays = trace.arrays()
     ev, iv = arrays["ev"], arrays["iv"]
     rec.log(
@@ -175,6 +175,20 @@ def _log_motion(rec, result: EpisodeResult, trace: Trace, index: list) -> None:
         ),
         strict=True,
     )
+    for t, x, y, heading in trace.perceived:  # the IV as the EV perceived it
+        rec.set_time(TIMELINE, duration=t)
+        rec.set_time(STEP_TIMELINE, sequence=int(np.rint(t / dt)))
+        rec.log(
+            "road/iv_perceived",
+            rr.LineStrips2D(
+                box_outlines(np.array([[x, y, heading]])),
+                colors=[(*IV_COLOUR, 110)],
+                labels=["IV perceived"],
+                radii=0.12,
+                draw_order=9.0,
+            ),
+            strict=True,
+        )
     distance = np.hypot(*(ev[:, :2] - iv[:, :2]).T)
     series = np.stack([ev[:, 3], iv[:, 3], ev[:, 4], iv[:, 4], distance], axis=1)
     rec.log(

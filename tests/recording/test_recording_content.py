@@ -164,3 +164,17 @@ def test_plain_trace_records_too(tmp_path, config):
     assert read_rrd(path)[("/events", False)]["TextLog:text"][-1][0].startswith(
         "outcome"
     )
+
+
+def test_the_perceived_iv_is_drawn_beside_the_true_one_under_noise(tmp_path):
+    from repro.config import load_config
+
+    config = load_config(protocol="noisy-perception")
+    case = record(tmp_path, config, "merging", "mobil", "uniform", 4)
+    assert len(case.trace.perceived) == case.result.n_decisions > 1
+    data = read_rrd(case.path)
+    strips = data[("/road/iv_perceived", False)]["LineStrips2D:strips"]
+    assert len(strips) == case.result.n_decisions
+    exact = record(tmp_path, RunConfig(), "merging", "mobil", "uniform", 4)
+    assert exact.trace.perceived == []
+    assert ("/road/iv_perceived", False) not in read_rrd(exact.path)
