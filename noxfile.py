@@ -1,24 +1,66 @@
-"""Sessions for tests, lint and benchmarks (``nox -l`` lists them)."""
+"""Sessions for tests, lint and benchmarks (``nox -l`` lists them).
+
+CI (``.ci/run``) runs ``nox -s lint tests tests-core tests-qiskit tests-ray``:
+the core suite without Ray and qiskit, qgame on numpy alone, and the qiskit
+and Ray tests each in an environment of their own.
+"""
 
 import nox
 
 nox.options.default_venv_backend = "venv"
-nox.options.sessions = ["lint", "tests"]
+nox.options.sessions = ["lint", "tests", "tests-core", "tests-qiskit", "tests-ray"]
 
 PYPROJECT = nox.project.load_toml("pyproject.toml")
+OWN_SESSIONS = ["--ignore=tests/qiskit", "--ignore=tests/ray"]
+QGAME_ALONE = """
+import sys
+import qgame, qgame.analysis, qgame.circuit, qgame.cli, qgame.games, qgame.models
+extra = {name.split(".")[0] for name in sys.modules} - set(sys.stdlib_module_names)
+extra = {name for name in extra if not name.startswith("_")} - {"qgame", "numpy"}
+assert not extra, f"qgame imported {sorted(extra)}"
+print("qgame imports with numpy alone")
+"""
+
+
+def _groups(*names: str) -> tuple[str, ...]:
+    return nox.project.dependency_groups(PYPROJECT, *names)
 
 
 @nox.session
 def tests(session: nox.Session) -> None:
-    """Run the whole test suite (unit, property, integration, regression)."""
-    session.install("-e", ".[all]", *nox.project.dependency_groups(PYPROJECT, "test"))
-    session.run("pytest", *session.posargs)
+    """Run the core test suite (unit, property, integration, regression, the
+    3-kill chaos test) without Ray and qiskit; ``-- -m slow`` runs the slow
+    tests (the 10-kill chaos test) instead."""
+    session.install("-e", ".[sim,rerun,plots]", *_groups("test"))
+    session.run("pytest", "-m", "not slow", *OWN_SESSIONS, *session.posargs)
+
+
+@nox.session(name="tests-core")
+def tests_core(session: nox.Session) -> None:
+    """Check that qgame imports and its tests pass with numpy alone."""
+    session.install("-e", ".", *_groups("test-core"))
+    session.run("python", "-c", QGAME_ALONE)
+    session.run("pytest", "tests/qgame", *session.posargs)
+
+
+@nox.session(name="tests-qiskit")
+def tests_qiskit(session: nox.Session) -> None:
+    """Cross-check qgame's circuits against qiskit."""
+    session.install("-e", ".", *_groups("test-core", "qiskit"))
+    session.run("pytest", "tests/qiskit", *session.posargs)
+
+
+@nox.session(name="tests-ray")
+def tests_ray(session: nox.Session) -> None:
+    """Run the Ray backend's tests (a small local Ray instance)."""
+    session.install("-e", ".[sim,ray]", *_groups("test-core"))
+    session.run("pytest", "tests/ray", *session.posargs)
 
 
 @nox.session
 def lint(session: nox.Session) -> None:
     """Check style and formatting with ruff (no files are changed)."""
-    session.install(*nox.project.dependency_groups(PYPROJECT, "lint"))
+    session.install(*_groups("lint"))
     session.run("ruff", "check", ".")
     session.run("ruff", "format", "--check", ".")
 
@@ -30,7 +72,7 @@ def bench(session: nox.Session) -> None:
     Arguments after ``--`` replace the default target ``benchmarks``, e.g.
     ``nox -s bench -- benchmarks/test_bench_engine.py``.
     """
-    session.install("-e", ".[all]", *nox.project.dependency_groups(PYPROJECT, "bench"))
+    session.install("-e", ".[all]", *_groups("bench"))
     columns = "--benchmark-columns=median,ops,rounds"
     session.run("pytest", columns, *(session.posargs or ["benchmarks"]))
 

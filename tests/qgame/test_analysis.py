@@ -1,4 +1,3 @@
-import nashpy
 import numpy as np
 import pytest
 from hypothesis import given
@@ -14,6 +13,7 @@ NAMES = list(GATES)
 
 def _nashpy_pure(table):
     """Pure equilibria of a bimatrix by nashpy's best-response test."""
+    nashpy = pytest.importorskip("nashpy")  # not in `nox -s tests-core`
     game = nashpy.Game(table[..., 0], table[..., 1])
     ea, eb = np.eye(table.shape[0]), np.eye(table.shape[1])
     return [

@@ -2,13 +2,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from qiskit import QuantumCircuit
-from qiskit.circuit.library import RXXGate, UnitaryGate
-from qiskit.quantum_info import Statevector
 from strategies import gammas, product_states, states, unitaries
 
 from qgame import basis_state, final_state, outcome_probabilities, uniform_state
-from qgame.gates import GATES, X, entangler, u1
+from qgame.gates import X, entangler, u1
 
 C, D = u1(0.0), u1(np.pi)
 
@@ -17,16 +14,6 @@ def _reference(ua, ub, gamma, psi0):
     """ψ_f by explicit 4x4 products (paper Eq. finalstate)."""
     j = entangler(gamma)
     return j.conj().T @ np.kron(ua, ub) @ j @ psi0
-
-
-def _qiskit(ua, ub, gamma, psi0):
-    """ψ_f from qiskit; the EV is qubit 1 (qiskit orders qubits little-endian)."""
-    qc = QuantumCircuit(2)
-    qc.append(RXXGate(gamma), [0, 1])
-    qc.append(UnitaryGate(ua), [1])
-    qc.append(UnitaryGate(ub), [0])
-    qc.append(RXXGate(-gamma), [0, 1])
-    return Statevector(psi0).evolve(qc).data
 
 
 def test_initial_states():
@@ -42,22 +29,6 @@ def test_closed_form_equals_4x4_products(ua, ub, gamma, psi0):
     np.testing.assert_allclose(
         final_state(ua, ub, gamma, psi0), _reference(ua, ub, gamma, psi0), atol=1e-12
     )
-
-
-@settings(max_examples=50, deadline=None)
-@given(unitaries(), unitaries(), gammas, states())
-def test_agrees_with_qiskit_statevector(ua, ub, gamma, psi0):
-    np.testing.assert_allclose(
-        final_state(ua, ub, gamma, psi0), _qiskit(ua, ub, gamma, psi0), atol=1e-12
-    )
-
-
-def test_qiskit_cross_check_is_order_sensitive():
-    # An asymmetric circuit: swapping the players' qubits changes the answer.
-    ua, ub, psi0 = GATES["H"], GATES["I"], basis_state("01")
-    ours = final_state(ua, ub, 0.4, psi0)
-    np.testing.assert_allclose(ours, _qiskit(ua, ub, 0.4, psi0), atol=1e-12)
-    assert not np.allclose(ours, _qiskit(ub, ua, 0.4, psi0))
 
 
 @given(unitaries(), unitaries(), gammas, states())

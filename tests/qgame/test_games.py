@@ -1,7 +1,6 @@
 import dataclasses
 import warnings
 
-import nashpy
 import numpy as np
 import pytest
 from hypothesis import assume, given
@@ -70,6 +69,7 @@ def test_mixed_strategy_makes_the_other_player_indifferent(a, b):
 
 @given(payoff_tables, payoff_tables)
 def test_pure_nash_agrees_with_nashpy(a, b):
+    nashpy = pytest.importorskip("nashpy")  # not in `nox -s tests-core`
     nash = nashpy.Game(a, b)
     eye = np.eye(2)
     expected = [
@@ -83,6 +83,7 @@ def test_pure_nash_agrees_with_nashpy(a, b):
 
 @given(payoff_tables, payoff_tables)
 def test_mixed_strategy_agrees_with_nashpy(a, b):
+    nashpy = pytest.importorskip("nashpy")  # not in `nox -s tests-core`
     assume(len(set(a.ravel())) == 4 and len(set(b.ravel())) == 4)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

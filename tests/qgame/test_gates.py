@@ -1,8 +1,6 @@
 import numpy as np
 import pytest
 from hypothesis import given
-from qiskit.circuit.library import RXXGate
-from qiskit.quantum_info import Operator
 from strategies import angles, gammas, phis, thetas
 
 from qgame import gates
@@ -65,7 +63,6 @@ def test_entangler_unitary_and_equals_matrix_exponential(gamma):
     j = entangler(gamma)
     np.testing.assert_allclose(j.conj().T @ j, np.eye(4), atol=1e-12)
     np.testing.assert_allclose(j, _expm_hermitian(gamma, XX), atol=1e-12)
-    np.testing.assert_allclose(j, Operator(RXXGate(gamma)).data, atol=1e-12)
 
 
 def test_entangler_closed_form_entries():
