@@ -1,5 +1,14 @@
 import sys
 
-from .cli import main
+from .extras import install_hint
+
+try:
+    from .cli import main
+except ModuleNotFoundError as error:  # an optional extra is not installed
+    hint = install_hint(error)
+    if hint is None:
+        raise
+    print(f"error: {hint}", file=sys.stderr)
+    sys.exit(2)
 
 sys.exit(main())

@@ -1,7 +1,8 @@
 """Calibration: P(outcome | joint action) per scenario, by forcing each s_jk.
 
 Calibration makes a game model's simulated rates predictable: its expected
-collision rate is sum_jk P_model(s_jk) * P(collision | s_jk).
+collision rate is sum_jk P_model(s_jk) * P(collision | s_jk). `calibrate`
+opens its directory with `repro.rundir.RunDir` (identity, lock, manifest).
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import files
+from . import files, rundir
 from .chunks import Task, episode_seed
 from .metrics import CellResult
 from .outcomes import OUTCOMES
@@ -60,16 +61,41 @@ def predicted_rate(
     )
 
 
+def calibration_identity(config, scenarios, episodes: int, root_seed: int) -> dict:
+    """The identity of a calibration run (`repro.rundir.identity`)."""
+    return rundir.identity(
+        "calibrate",
+        config=config,
+        root_seed=root_seed,
+        scenarios=scenarios,
+        methods={f"s{j}{k}": {"forced_actions": [j, k]} for j, k in JOINT_ACTIONS},
+        iv_policies=["forced"],
+        episodes=episodes,
+    )
+
+
 def calibrate(
-    config, scenarios, episodes, root_seed, out_dir: Path, **run_options
+    config,
+    scenarios,
+    episodes,
+    root_seed,
+    out_dir: Path,
+    *,
+    resume: bool = False,
+    grow: bool = False,
+    **run_options,
 ) -> dict:
     """Run the forced-action grid into `out_dir` and write `calibration.json`."""
-    summary = run_tasks(
-        calibration_tasks(scenarios, episodes, root_seed),
-        config,
-        out_dir,
-        **run_options,
-    )
-    matrix = calibration_matrix(summary)
-    files.write_json(out_dir / "calibration.json", matrix)
+    identity = calibration_identity(config, scenarios, episodes, root_seed)
+    with rundir.RunDir(out_dir, identity, resume=resume, grow=grow) as directory:
+        summary = run_tasks(
+            calibration_tasks(scenarios, episodes, root_seed),
+            config,
+            out_dir,
+            resume=directory.resume,
+            on_stats=directory.add,
+            **run_options,
+        )
+        matrix = calibration_matrix(summary)
+        files.write_json(out_dir / "calibration.json", matrix)
     return matrix

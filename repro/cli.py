@@ -1,25 +1,28 @@
 """`python -m repro`: run episodes, calibrate the scenarios, list the methods.
 
 A user mistake gets one line on stderr and exit status 2 before any work
-starts; episodes that raise are recorded, and the command then exits 1.
+starts (bad values, unusable paths, a directory that holds another run or is
+being written, a missing optional extra); episodes that raise are recorded,
+and the command then exits 1. `run` and `calibrate` open `--out` with
+`repro.rundir.RunDir`: identity, lock, manifest of invocations.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-from pathlib import Path
 
-from . import reproduce, sweeps
+from . import reproduce, rundir, sweeps
 from .calibration import calibrate
 from .chunks import grid
 from .config import SCENARIOS, ConfigError, load_config, protocol_presets
+from .extras import install_hint
 from .iv_policies import IV_POLICIES
 from .methods import get_method, methods
 from .metrics import CellResult
 from .outcomes import OUTCOMES
-from .runner import RunError, run_tasks
+from .rundir import RunDir, RunError
+from .runner import run_tasks
 
 
 class UsageError(Exception):
@@ -57,8 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--rrd-dir",
-        type=Path,
-        default=Path("rrd_out"),
+        default="rrd_out",
         help="root of the .rrd files: RRD_DIR/<name of --out>/... (default: rrd_out)",
     )
 
@@ -103,18 +105,28 @@ def _common(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--episodes", type=int, required=True, help="episodes per cell")
     parser.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
-    parser.add_argument("--out", type=Path, required=True, help="output directory")
+    parser.add_argument("--out", required=True, help="output directory")
     parser.add_argument(
         "--workers", type=int, default=None, help="processes (default: all cores)"
     )
-    parser.add_argument("--config", type=Path, default=None, help="TOML run config")
+    parser.add_argument("--config", default=None, help="TOML run config")
     parser.add_argument(
         "--protocol",
         default=None,
         help="protocol preset laid over the config: a shipped name "
         "(python -m repro protocols) or a .toml file (default: paper)",
     )
-    parser.add_argument("--resume", action="store_true", help="continue a run in --out")
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the run in --out (refused if it was made otherwise)",
+    )
+    parser.add_argument(
+        "--grow",
+        action="store_true",
+        help="continue the run in --out with more episodes, scenarios, methods or "
+        "IV policies (every earlier row is kept)",
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -135,36 +147,55 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "reproduce":
             return reproduce.main(args)
         config = _validate(args)
-        options = {"workers": args.workers, "resume": args.resume}
-        scenarios = args.scenario or list(SCENARIOS)
         if args.command == "calibrate":
-            matrix = calibrate(
-                config, scenarios, args.episodes, args.seed, args.out, **options
-            )
-            _print_calibration(matrix)
-            print(f"wrote {args.out / 'calibration.json'}")
-            return 0
-        tasks = grid(
-            scenarios,
-            args.method,
-            args.iv_policy or ["uniform"],
-            args.episodes,
-            args.seed,
-        )
-        run_name = args.out.resolve().name
-        recorder = None
-        if args.rrd != "none":
-            from .recording import EpisodeRecorder, record_run
+            return _calibrate(args, config)
+        return _run(args, config)
+    except (UsageError, ConfigError, RunError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    except ModuleNotFoundError as error:
+        hint = install_hint(error)
+        if hint is None:
+            raise
+        print(f"error: {hint}", file=sys.stderr)
+        return 2
+    except OSError as error:  # a recording or table that could not be written
+        print(f"error: {error}; finished episodes are kept in --out", file=sys.stderr)
+        return 1
 
-            recorder = EpisodeRecorder(str(args.rrd_dir), run_name, config, args.rrd)
+
+def _run(args, config) -> int:
+    scenarios = _unique(args.scenario or SCENARIOS)
+    method_names = _unique(args.method)
+    iv_policies = _unique(args.iv_policy or ["uniform"])
+    identity = rundir.identity(
+        "run",
+        config=config,
+        root_seed=args.seed,
+        scenarios=scenarios,
+        methods=rundir.method_params(method_names),
+        iv_policies=iv_policies,
+        episodes=args.episodes,
+    )
+    tasks = grid(scenarios, method_names, iv_policies, args.episodes, args.seed)
+    run_name = args.out.resolve().name
+    recorder = None
+    if args.rrd != "none":
+        from .recording import EpisodeRecorder, record_run
+
+        recorder = EpisodeRecorder(str(args.rrd_dir), run_name, config, args.rrd)
+    with RunDir(args.out, identity, resume=args.resume, grow=args.grow) as directory:
+        directory.note(rrd=args.rrd, rrd_dir=str(args.rrd_dir))
         summary = run_tasks(
             tasks,
             config,
             args.out,
-            **options,
+            workers=args.workers,
+            resume=directory.resume,
             recorder_factory=recorder,
             backend=args.backend,
             address=args.address,
+            on_stats=directory.add,
         )
         if recorder:
             run_rrd = record_run(
@@ -173,24 +204,35 @@ def main(argv: list[str] | None = None) -> int:
                 run=run_name,
                 config=config,
             )
-    except (UsageError, ConfigError, RunError) as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
-    except OSError as error:  # a recording or table that could not be written
-        print(f"error: {error}; finished episodes are kept in --out", file=sys.stderr)
-        return 1
+        errors = sum(record.errors for record in summary)
+        directory.note(episode_errors=errors)
     _print_summary(summary)
     print(f"wrote {args.out / 'episodes.parquet'} and {args.out / 'summary.json'}")
     if recorder:
         print(
             f"wrote .rrd files under {args.rrd_dir / run_name} (run-level: {run_rrd})"
         )
-    errors = sum(record.errors for record in summary)
     if errors:
         print(
             f"error: {errors} episodes raised; see the 'error' column", file=sys.stderr
         )
         return 1
+    return 0
+
+
+def _calibrate(args, config) -> int:
+    matrix = calibrate(
+        config,
+        _unique(args.scenario or SCENARIOS),
+        args.episodes,
+        args.seed,
+        args.out,
+        workers=args.workers,
+        resume=args.resume,
+        grow=args.grow,
+    )
+    _print_calibration(matrix)
+    print(f"wrote {args.out / 'calibration.json'}")
     return 0
 
 
@@ -208,24 +250,15 @@ def _validate(args):
         except ValueError as error:
             message = str(error).removeprefix("method: ")
             raise UsageError(f"--method {name!r}: {message}") from None
-    config = load_config(args.config, args.protocol)
-    _check_writable("--out", args.out)
+    config = load_config(rundir.config_file("--config", args.config), args.protocol)
+    args.out = rundir.out_dir("--out", args.out)
     if getattr(args, "rrd", "none") != "none":
-        _check_writable("--rrd-dir", args.rrd_dir)
+        args.rrd_dir = rundir.out_dir("--rrd-dir", args.rrd_dir)
     return config
 
 
-def _check_writable(option: str, directory: Path) -> None:
-    """Create `directory` and prove a file can be written there."""
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-        probe = directory / f".write-probe-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as error:
-        raise UsageError(
-            f"{option}: cannot write to {directory} ({error.strerror})"
-        ) from None
+def _unique(values) -> list:
+    return list(dict.fromkeys(values))
 
 
 ROW = "{:11s} {:12s} {:9s} {:>6} {:>7} {:>7} {:>6}"

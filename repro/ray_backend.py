@@ -60,12 +60,20 @@ def execute(
     config: RunConfig,
     workers: int,
     recorder_factory: Callable[[], Recorder | None] | None,
+    on_workers: Callable[[int], None] | None = None,
     address: str | None = None,
 ) -> Iterator[list[EpisodeResult]]:
-    """Yield finished chunks from Ray tasks; bounded in flight, failures recorded."""
+    """Yield finished chunks from Ray tasks; bounded in flight, failures recorded.
+
+    `on_workers` is told how many CPUs run them (at most one per chunk).
+    """
     if not tasks:
+        if on_workers:
+            on_workers(0)
         return
     with session(workers, address) as cpus:
+        if on_workers:
+            on_workers(min(cpus, -(-len(tasks) // CHUNK_EPISODES)))
         config_ref = ray.put(config)
         limit = IN_FLIGHT_PER_CPU * cpus
         pending: dict[ray.ObjectRef, list[Task]] = {}

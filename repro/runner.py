@@ -1,10 +1,12 @@
 """Run many episodes: seeded, parallel, resumable, written as they complete.
 
 Tasks and seeds come from `repro.chunks` (no row depends on worker count or
-completion order). Finished chunks are written as
-part files atomically (`parts/part-*.parquet`); `--resume` skips every episode
-already in a part file; at the end the parts are merged into `episodes.parquet`
-and summarised into `summary.json`.
+completion order). Finished chunks are written as part files with their
+checksums (`repro.parts`); `--resume` skips every episode already in a
+verified part file and runs again the episodes of a part that is not; at the
+end the parts are merged into `episodes.parquet` and summarised into
+`summary.json`. The command around a run (its identity, lock and manifest) is
+`repro.rundir`'s.
 """
 
 from __future__ import annotations
@@ -12,23 +14,21 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import functools
-import hashlib
 import multiprocessing
 import os
 import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
-from . import files
+from . import files, parts
 from . import table as tables
 from .chunks import CHUNK_EPISODES, RECYCLE_CHUNKS, Recorder, Task, chunks, run_chunk
 from .config import RunConfig
 from .episode import EpisodeResult
 from .metrics import CellResult, summarize
+from .rundir import RunError, RunStats, warn
 
-
-class RunError(RuntimeError):
-    """A run that cannot start (for example: results exist and resume was not asked)."""
+__all__ = ["RunError", "connected", "execute_local", "run_tasks"]
 
 
 def run_tasks(
@@ -42,47 +42,68 @@ def run_tasks(
     recorder_factory: Callable[[], Recorder | None] | None = None,
     backend: str = "local",
     address: str | None = None,
+    on_stats: Callable[[RunStats], None] | None = None,
 ) -> list[CellResult]:
     """Run `tasks` into `out_dir`; return the summary records (also in summary.json).
 
     `backend` is "local" (a process pool) or "ray" (`repro.ray_backend`, on the
     Ray instance at `address`, or a local one if None). Raises `RunError` before
-    any work if `out_dir` holds results and not `resume`.
+    any work if `out_dir` holds results and not `resume`. `on_stats` gets what
+    this call did (kept, ran, rejected parts, workers used), even if it fails.
     """
     execute = _backend(backend, address)
     parts_dir = out_dir / "parts"
-    done = tables.read_parts(parts_dir)
-    if done.num_rows and not resume:
+    if parts.has_parts(parts_dir) and not resume:
         raise RunError(
-            f"--out: {out_dir} already holds {done.num_rows} episodes; "
+            f"--out: {out_dir} already holds episodes; "
             "pass --resume to continue that run or choose another directory"
         )
-    done_keys = set(zip(*(done.column(k).to_pylist() for k in tables.KEY), strict=True))
-    todo = [task for task in tasks if task.key not in done_keys]
-    workers = workers or os.cpu_count() or 1
-    show = sys.stderr.isatty() if progress is None else progress
-    with _progress_bar(len(tasks), len(tasks) - len(todo), show) as bar:
-        for rows in execute(todo, config, workers, recorder_factory):
-            files.write_parquet(parts_dir / _part_name(rows), tables.to_table(rows))
-            bar.update(len(rows))
-    merged = tables.read_parts(parts_dir)
+    stats = RunStats(episodes=len(tasks), backend=backend)
+    try:
+        done = _read_parts(parts_dir, stats)
+        done_keys = set(_keys(done))
+        todo = [task for task in tasks if task.key not in done_keys]
+        stats.kept = len(tasks) - len(todo)
+        workers = workers or os.cpu_count() or 1
+        show = sys.stderr.isatty() if progress is None else progress
+
+        def used(count: int) -> None:
+            stats.workers = count
+
+        with _progress_bar(len(tasks), stats.kept, show) as bar:
+            for rows in execute(todo, config, workers, recorder_factory, used):
+                parts.write_part(parts_dir, rows)
+                stats.ran += len(rows)
+                bar.update(len(rows))
+        merged = _read_parts(parts_dir, stats)
+    finally:
+        if on_stats:
+            on_stats(stats)
     wanted = {task.key for task in tasks}
-    keys = zip(*(merged.column(k).to_pylist() for k in tables.KEY), strict=True)
-    mask = [key in wanted for key in keys]
-    episodes = tables.sort_rows(merged.filter(mask))
+    missing = len(wanted - set(_keys(merged)))
+    if missing:  # a part was set aside after it was written: never merge a hole
+        raise RunError(
+            f"--out: {missing} episodes of {out_dir} are in parts set aside during "
+            "this run; continue it with --resume"
+        )
+    episodes = tables.sort_rows(merged.filter([k in wanted for k in _keys(merged)]))
     files.write_parquet(out_dir / "episodes.parquet", episodes)
     summary = summarize(episodes)
     files.write_json(out_dir / "summary.json", [r.to_dict() for r in summary])
     return summary
 
 
-def _part_name(rows: list[EpisodeResult]) -> str:
-    digest = hashlib.sha1(repr([_key(r) for r in rows]).encode()).hexdigest()[:16]
-    return f"part-{digest}.parquet"
+def _read_parts(parts_dir: Path, stats: RunStats):
+    """The verified parts; every rejected one is reported and counted."""
+    table, rejected = parts.read_parts(parts_dir)
+    for part in rejected:
+        warn(f"{parts_dir / part.name} set aside: {part.reason}; run again")
+        stats.rejected_parts.append(str(part))
+    return table
 
 
-def _key(row: EpisodeResult) -> tuple:
-    return (row.scenario, row.method, row.iv_policy, row.episode)
+def _keys(table) -> list[tuple]:
+    return list(zip(*(table.column(k).to_pylist() for k in tables.KEY), strict=True))
 
 
 def _backend(name: str, address: str | None) -> Callable:
@@ -120,10 +141,17 @@ def execute_local(
     config: RunConfig,
     workers: int,
     recorder_factory: Callable[[], Recorder | None] | None,
+    on_workers: Callable[[int], None] | None = None,
 ) -> Iterator[list[EpisodeResult]]:
-    """Yield finished chunks; at most 2 x workers chunks are in flight."""
-    pieces = chunks(tasks, CHUNK_EPISODES)
-    if workers == 1:
+    """Yield finished chunks; at most 2 x workers chunks are in flight.
+
+    `on_workers` is told how many processes run them (at most one per chunk).
+    """
+    pieces = list(chunks(tasks, CHUNK_EPISODES))
+    workers = min(workers, len(pieces))
+    if on_workers:
+        on_workers(workers)
+    if workers <= 1:
         for chunk in pieces:
             yield run_chunk(config, chunk, recorder_factory)
         return

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import typing
-from pathlib import Path
 
 import pyarrow as pa
-import pyarrow.parquet as pq
 
 from .episode import EpisodeResult
 
@@ -30,14 +28,6 @@ def to_table(rows: list[EpisodeResult]) -> pa.Table:
     """Rows as an Arrow table with the fixed schema."""
     columns = {name: [getattr(row, name) for row in rows] for name in SCHEMA.names}
     return pa.table(columns, schema=SCHEMA)
-
-
-def read_parts(parts_dir: Path) -> pa.Table:
-    """Every complete part file in `parts_dir`, concatenated (empty table if none)."""
-    files = sorted(parts_dir.glob("part-*.parquet"))
-    if not files:
-        return SCHEMA.empty_table()
-    return pa.concat_tables([pq.read_table(f, schema=SCHEMA) for f in files])
 
 
 def sort_rows(table: pa.Table) -> pa.Table:

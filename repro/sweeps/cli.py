@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from pathlib import Path
 
+from .. import rundir
 from .run import run_sweep
-from .spec import DEFAULT_OUT, SweepError, load_sweep, shipped_sweeps
+from .spec import DEFAULT_OUT, SweepError, load_sweep, resolve, shipped_sweeps
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -19,7 +19,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"sweep TOML: a path or a shipped name ({', '.join(shipped_sweeps())})",
     )
     parser.add_argument(
-        "--out", type=Path, default=None, help="output directory (sweeps_out/<name>)"
+        "--out", default=None, help="output directory (default: sweeps_out/<name>)"
     )
     parser.add_argument(
         "--workers", type=int, default=None, help="processes (default: all cores)"
@@ -33,8 +33,9 @@ def main(args: argparse.Namespace) -> int:
     """Run the sweep the parsed `args` name; print its cells; exit status."""
     if args.workers is not None and args.workers < 1:
         raise SweepError(f"--workers: must be >= 1, got {args.workers}")
-    sweep = load_sweep(args.config)
-    out = args.out or DEFAULT_OUT / sweep.name
+    sweep = load_sweep(rundir.config_file("--config", resolve(args.config)))
+    out = DEFAULT_OUT / sweep.name if args.out is None else args.out
+    out = rundir.out_dir("--out", out)
     try:
         records = run_sweep(
             sweep,

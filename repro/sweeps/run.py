@@ -1,11 +1,16 @@
-"""Running a sweep: one resumable run per config point, one tidy table, outputs."""
+"""Running a sweep: one resumable run per config point, one tidy table, outputs.
+
+The sweep's directory is opened with `repro.rundir.RunDir`: its identity is
+the sweep file's content with the resolved base config, seed, cells' methods
+and package versions; a resume must name the same sweep (a sweep never grows:
+a changed file is another sweep, in another directory).
+"""
 
 from __future__ import annotations
 
 import csv
 import hashlib
 import io
-import json
 import os
 from pathlib import Path
 
@@ -13,11 +18,11 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .. import files
+from .. import files, rundir
 from .. import table as tables
 from ..chunks import grid
 from ..metrics import summarize
-from ..runner import RunError, connected, run_tasks
+from ..runner import connected, run_tasks
 from .spec import PARAM, SUMMARY_KEYS, Cell, Sweep, hashable, point_config
 
 
@@ -32,40 +37,59 @@ def run_sweep(
     progress: bool | None = None,
 ) -> list[dict]:
     """Run every cell into `out_dir`; write the sweep's table, cells and figure."""
-    spec_path = out_dir / "sweep.json"
-    if (out_dir / "runs").exists() and not resume:
-        raise RunError(
-            f"--out: {out_dir} already holds a sweep; pass --resume to continue it "
-            "or choose another directory"
-        )
-    if spec_path.is_file() and json.loads(spec_path.read_text()) != sweep.raw:
-        raise RunError(f"--resume: {out_dir} holds a different sweep")
     cells = sweep.cells()
     groups: dict[tuple, list[Cell]] = {}
     for cell in cells:
         groups.setdefault(cell.overrides, []).append(cell)
     workers = workers or os.cpu_count() or 1
-    out_dir.mkdir(parents=True, exist_ok=True)
-    files.write_json(spec_path, sweep.raw)
-    with connected(backend, workers, address):
-        for overrides, members in groups.items():
-            tasks = grid(
-                _unique(c.scenario for c in members),
-                _unique(c.method for c in members),
-                _unique(c.iv_policy for c in members),
-                sweep.episodes,
-                sweep.seed,
-            )
-            run_tasks(
-                tasks,
-                point_config(sweep.base, overrides),
-                _run_dir(out_dir, overrides),
-                workers=workers,
-                resume=resume,
-                progress=progress,
-                backend=backend,
-                address=address,
-            )
+    identity = sweep_identity(sweep)
+    with rundir.RunDir(out_dir, identity, resume=resume, labels=LABELS) as directory:
+        with connected(backend, workers, address):
+            for overrides, members in groups.items():
+                tasks = grid(
+                    _unique(c.scenario for c in members),
+                    _unique(c.method for c in members),
+                    _unique(c.iv_policy for c in members),
+                    sweep.episodes,
+                    sweep.seed,
+                )
+                run_tasks(
+                    tasks,
+                    point_config(sweep.base, overrides),
+                    _run_dir(out_dir, overrides),
+                    workers=workers,
+                    resume=resume,
+                    progress=progress,
+                    backend=backend,
+                    address=address,
+                    on_stats=directory.add,
+                )
+        records = _write_outputs(sweep, out_dir)
+        directory.note(episode_errors=sum(r["errors"] for r in records))
+    return records
+
+
+LABELS = {key: "--config" for key in [*rundir.OPTIONS, "sweep"]} | {"kind": "--out"}
+"""A sweep's every field comes from its file (`--config`)."""
+
+
+def sweep_identity(sweep: Sweep) -> dict:
+    """The identity of a sweep run (`repro.rundir.identity`)."""
+    cells = sweep.cells()
+    return rundir.identity(
+        "sweep",
+        config=sweep.base,
+        root_seed=sweep.seed,
+        scenarios=[c.scenario for c in cells],
+        methods=rundir.method_params(c.method for c in cells),
+        iv_policies=[c.iv_policy for c in cells],
+        episodes=sweep.episodes,
+        sweep=sweep.raw,
+    )
+
+
+def _write_outputs(sweep: Sweep, out_dir: Path) -> list[dict]:
+    """The sweep's table, its cells' records (CSV) and figure; the records."""
     table = sweep_table(sweep, out_dir)
     files.write_parquet(out_dir / "sweep.parquet", table)
     records = cell_records(sweep, table)

@@ -1,11 +1,8 @@
-"""The runner: seeding tree, worker-count independence, resume, error rows."""
+"""The runner: seeding tree, worker-count independence, resume, error rows, and
+part files that are checked before they are read (kills: tests/repro/test_chaos.py)."""
 
 import json
-import os
-import signal
-import subprocess
-import sys
-import time
+import tempfile
 
 import pyarrow.parquet as pq
 import pytest
@@ -78,25 +75,98 @@ def test_an_episode_that_raises_is_recorded_and_the_run_goes_on(tmp_path):
     assert "no-such-method" in bad["error"] and bad["outcome"] == "error"
 
 
-def _cli(out, *extra):
-    return [
-        sys.executable, "-m", "repro", "run", "--scenario", "merging",
-        "--method", "cg-epd", "--method", "qg-u1-2", "--episodes", "60",
-        "--seed", "11", "--workers", "1", "--out", str(out), "--rrd", "none", *extra,
-    ]  # fmt: skip
+TASKS = grid(["merging"], ["cg-epd", "idm"], ["uniform"], 20, 0)  # two parts
 
 
-def test_sigkill_then_resume_equals_an_uninterrupted_run(tmp_path):
-    subprocess.run(_cli(tmp_path / "whole"), check=True, capture_output=True)
-    process = subprocess.Popen(_cli(tmp_path / "cut"), stdout=subprocess.DEVNULL)
-    parts = tmp_path / "cut" / "parts"
-    deadline = time.monotonic() + 60
-    while not list(parts.glob("part-*.parquet")) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    os.kill(process.pid, signal.SIGKILL)
-    process.wait()
-    assert not (tmp_path / "cut" / "episodes.parquet").exists()
-    subprocess.run(_cli(tmp_path / "cut", "--resume"), check=True, capture_output=True)
-    cut, whole = _table(tmp_path / "cut"), _table(tmp_path / "whole")
-    assert cut.num_rows == 120
-    assert cut.equals(whole)
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The episodes table of TASKS, run once without interruption."""
+    out = tmp_path_factory.mktemp("reference")
+    run_tasks(TASKS, CONFIG, out, workers=1)
+    return pq.read_table(out / "episodes.parquet")
+
+
+def _truncate(path):
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+
+
+def _flip_a_byte(path):
+    data = bytearray(path.read_bytes())
+    data[len(data) // 3] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+def _drop_record(path):
+    path.with_suffix(".json").unlink()
+
+
+def _spoil_record(path):
+    path.with_suffix(".json").write_text("{")
+
+
+@pytest.mark.parametrize(
+    "damage", [_truncate, _flip_a_byte, _drop_record, _spoil_record]
+)
+def test_a_damaged_part_is_set_aside_reported_and_run_again(
+    tmp_path, capsys, reference, same_table, damage
+):
+    run_tasks(TASKS, CONFIG, tmp_path, workers=1)
+    parts = sorted((tmp_path / "parts").glob("part-*.parquet"))
+    assert len(parts) == 2 and all(p.with_suffix(".json").exists() for p in parts)
+    damage(parts[0])
+    capsys.readouterr()
+    stats = []
+    run_tasks(TASKS, CONFIG, tmp_path, workers=1, resume=True, on_stats=stats.append)
+    err = capsys.readouterr().err
+    assert f"{parts[0].name} set aside: " in err and "run again" in err
+    assert (tmp_path / "parts" / "rejected" / parts[0].name).exists()
+    (done,) = stats
+    assert (done.kept, done.ran, len(done.rejected_parts)) == (20, 20, 1)
+    assert same_table(pq.read_table(tmp_path / "episodes.parquet"), reference)
+
+
+@pytest.fixture
+def half_done(tmp_path):
+    """A run with its first part written (before the disk fills up)."""
+    run_tasks(TASKS[:20], CONFIG, tmp_path, workers=1)
+    return tmp_path
+
+
+def test_a_full_disk_during_a_part_write_keeps_every_earlier_part(
+    half_done, full_disk, monkeypatch, reference, same_table
+):
+    before = {p.name: p.read_bytes() for p in (half_done / "parts").iterdir()}
+    with pytest.raises(OSError):
+        run_tasks(TASKS, CONFIG, half_done, workers=1, resume=True)
+    after = {p.name: p.read_bytes() for p in (half_done / "parts").iterdir()}
+    assert after == before  # nothing half-written, nothing lost
+    monkeypatch.undo()  # room on the disk again
+    run_tasks(TASKS, CONFIG, half_done, workers=1, resume=True)
+    assert same_table(pq.read_table(half_done / "episodes.parquet"), reference)
+
+
+_real_mkstemp = tempfile.mkstemp
+
+
+def test_a_permission_error_during_a_part_write_leaves_the_run_resumable(
+    tmp_path, monkeypatch, reference, same_table
+):
+    calls = []
+
+    def refuse_the_third_file(*args, **kwargs):  # part, record, then this part
+        calls.append(kwargs.get("prefix"))
+        if len(calls) == 3:
+            raise PermissionError(13, "Permission denied")
+        return _real_mkstemp(*args, **kwargs)
+
+    monkeypatch.setattr("repro.files.tempfile.mkstemp", refuse_the_third_file)
+    with pytest.raises(PermissionError):
+        run_tasks(TASKS, CONFIG, tmp_path, workers=1)
+    names = sorted(p.name for p in (tmp_path / "parts").iterdir())
+    assert len(names) == 2 and {n.rsplit(".", 1)[1] for n in names} == {
+        "json",
+        "parquet",
+    }
+    monkeypatch.undo()
+    run_tasks(TASKS, CONFIG, tmp_path, workers=1, resume=True)
+    assert same_table(pq.read_table(tmp_path / "episodes.parquet"), reference)

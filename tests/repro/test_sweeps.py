@@ -81,7 +81,7 @@ def test_a_sweep_writes_one_table_with_its_parameters_and_resumes(tmp_path):
     with pytest.raises(RunError, match="pass --resume"):
         sweeps.run_sweep(sweep, tmp_path / "a", workers=1)
     other = sweeps.sweep_from_dict({**TINY, "episodes": 3}, "tiny")
-    with pytest.raises(RunError, match="different sweep"):
+    with pytest.raises(RunError, match=r"--config: .* another sweep \(episodes: 2"):
         sweeps.run_sweep(other, tmp_path / "a", workers=1, resume=True)
 
     # an interrupted sweep: the first config point finished, the second not started
