@@ -1,7 +1,9 @@
 """The Ray backend: same table as the local pool, resume across backends, worker
-deaths retried or recorded. One small local Ray instance serves the module."""
+deaths retried or recorded. One small local Ray instance serves the module
+(`nox -s tests-ray`)."""
 
 import os
+import signal
 
 import pyarrow.parquet as pq
 import pytest
@@ -79,6 +81,31 @@ def test_a_worker_that_dies_once_is_retried(tmp_path, ray_instance, reference):
     ]
     assert (tmp_path / "died").exists()
     assert table.sort_rows(table.to_table(rows)).equals(reference)
+
+
+def test_a_worker_killed_mid_batch_gives_the_same_table(
+    tmp_path, ray_instance, reference
+):
+    def sigkill_once(row, trace):  # SIGKILL its own worker, mid-chunk, once
+        marker = tmp_path / "killed"
+        chosen = (row.scenario, row.method, row.episode) == ("roundabout", "qg-g4", 3)
+        if chosen and not marker.exists():
+            marker.touch()
+            os.kill(os.getpid(), signal.SIGKILL)
+
+    stats = []
+    run_tasks(
+        TASKS,
+        CONFIG,
+        tmp_path / "run",
+        workers=2,
+        backend="ray",
+        recorder_factory=lambda: sigkill_once,
+        on_stats=stats.append,
+    )
+    assert (tmp_path / "killed").exists()
+    assert _episodes(tmp_path / "run").equals(reference)
+    assert stats[0].workers == 2 and stats[0].ran == len(TASKS)
 
 
 def test_an_episode_that_keeps_killing_its_worker_is_an_error_row(
