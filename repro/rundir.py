@@ -510,13 +510,17 @@ class RunDir:
 
 
 def _holds_files(path: Path) -> bool:
-    """Whether `path` holds anything but the lock and temporary files."""
-    return any(
-        p.name != LOCK
-        and not (p.name.startswith(".") and p.name.endswith(".tmp"))
-        and not p.name.startswith(".write-probe-")
-        for p in path.iterdir()
-    )
+    """Whether `path` holds anything but the lock, temporary files and empty
+    directories (e.g. an `--rrd-dir` just created inside it)."""
+    for entry in path.iterdir():
+        if entry.name == LOCK or entry.name.startswith(".write-probe-"):
+            continue
+        if entry.name.startswith(".") and entry.name.endswith(".tmp"):
+            continue
+        if entry.is_dir() and not any(entry.iterdir()):
+            continue
+        return True
+    return False
 
 
 # --- helpers -----------------------------------------------------------------
