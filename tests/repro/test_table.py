@@ -7,7 +7,7 @@ import math
 
 import pyarrow as pa
 
-from repro import files
+from repro import parts
 from repro import table as tables
 from repro.chunks import Task, error_row
 from repro.episode import EpisodeResult
@@ -33,14 +33,16 @@ def test_the_schema_is_the_record_field_for_field():
 
 def test_rows_round_trip_through_part_files_in_key_order(tmp_path):
     rows = [_row(2), _row(0, "qg-g4"), _row(1)]
-    files.write_parquet(tmp_path / "part-b.parquet", tables.to_table(rows[:2]))
-    files.write_parquet(tmp_path / "part-a.parquet", tables.to_table(rows[2:]))
-    merged = tables.sort_rows(tables.read_parts(tmp_path))
+    parts.write_part(tmp_path, rows[:2])
+    parts.write_part(tmp_path, rows[2:])
+    found, rejected = parts.read_parts(tmp_path)
+    merged = tables.sort_rows(found)
+    assert rejected == []
     keys = [tuple(r[k] for k in tables.KEY) for r in merged.to_pylist()]
     assert keys == sorted(keys) and len(keys) == 3
     assert math.isnan(merged.column("p00")[0].as_py())
 
 
 def test_no_parts_is_an_empty_table_with_the_schema(tmp_path):
-    empty = tables.read_parts(tmp_path)
+    empty, _ = parts.read_parts(tmp_path)
     assert empty.num_rows == 0 and empty.schema == tables.SCHEMA
