@@ -145,6 +145,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "sweep":
             return sweeps.main(args)
         if args.command == "reproduce":
+            _check_reproduce_paths(args)
             return reproduce.main(args)
         config = _validate(args)
         if args.command == "calibrate":
@@ -255,6 +256,18 @@ def _validate(args):
     if getattr(args, "rrd", "none") != "none":
         args.rrd_dir = rundir.out_dir("--rrd-dir", args.rrd_dir)
     return config
+
+
+def _check_reproduce_paths(args) -> None:
+    """`reproduce`'s paths, before any work: a safe `--run` name (it becomes a
+    directory under --results-dir and --rrd-dir), usable directories, a
+    readable `--config`."""
+    if args.run is not None:
+        rundir.run_name("--run", args.run)
+    rundir.config_file("--config", args.config)
+    rundir.out_dir("--results-dir", args.results_dir)
+    if args.rrd != "none":
+        rundir.out_dir("--rrd-dir", args.rrd_dir)
 
 
 def _unique(values) -> list:

@@ -286,6 +286,40 @@ def test_sweep_and_calibrate_check_their_paths_too(tmp_path, capsys):
     _one_error_line(capsys, "--config: . is not a file")
 
 
+@pytest.mark.parametrize(
+    ("extra", "needle"),
+    [
+        (["--run", "../../etc"], "--run: '../../etc' is not a run name"),
+        (["--run", "a/b"], "--run: 'a/b' is not a run name"),
+        (["--config", "."], "--config: . is not a file"),
+        (["--results-dir", ""], "--results-dir: empty"),
+    ],
+)
+def test_reproduce_checks_its_paths_before_any_work(tmp_path, extra, needle):
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "repro",
+            "reproduce",
+            "--quick",
+            "--rrd",
+            "none",
+            *extra,
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert result.returncode == 2
+    (line,) = result.stderr.strip().splitlines()
+    assert line.startswith("error: ") and needle in line
+    assert not (tmp_path / "results").exists() or not any(
+        (tmp_path / "results").iterdir()
+    )
+    assert not (tmp_path.parent / "etc").exists()
+
+
 @pytest.mark.parametrize("name", ["../../etc", "a/b", "..", ".", "", ".hidden", "-x"])
 def test_unsafe_run_names_are_refused(name):
     with pytest.raises(RunError, match="--run: .* is not a run name"):
