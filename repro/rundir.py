@@ -544,7 +544,7 @@ def _jsonable(value):
         return sorted(value)
     if hasattr(value, "__dataclass_fields__"):
         return asdict(value)
-    raise TypeError(f"not JSON-serialisable: {value!r}")
+    return repr(value)  # an outside method's own parameter type: its repr
 
 
 def _ints(*values) -> bool:
