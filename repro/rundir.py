@@ -66,6 +66,7 @@ OPTIONS = {
     "iv_policies": "--iv-policy",
     "episodes": "--episodes",
     "calibration_episodes": "--calibration-episodes",
+    "robustness_episodes": "--robustness-episodes",
 }
 """The command-line option that sets each identity field (for messages)."""
 RUN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
@@ -190,9 +191,11 @@ def difference(
     where: str,
     grow: bool = False,
     labels: Mapping[str, str] = OPTIONS,
+    grow_hint: str = "--grow",
 ) -> str | None:
     """The first difference a resume may not accept, as a one-line message
-    naming its option; None if `asked` may continue `recorded`."""
+    naming its option; None if `asked` may continue `recorded`. `grow_hint`
+    says how to grow a run (for a command without `--grow`: where to go)."""
     known = ("format", "kind", *COMPARED)
     extra = sorted({*recorded, *asked} - {*known, *DERIVED})
     for key in ("format", "kind", *extra, *COMPARED):
@@ -203,7 +206,11 @@ def difference(
         if key in GROWABLE_COUNTS and _ints(old, new):
             if grow and new > old:
                 continue
-            hint = "; to add episodes: --grow" if new > old else "; a run never shrinks"
+            hint = (
+                f"; to add episodes: {grow_hint}"
+                if new > old
+                else "; a run never shrinks"
+            )
             what = key.replace("_", " ")
             return (
                 f"{label}: {where} was made with {old} {what} per cell, not {new}{hint}"
@@ -215,7 +222,7 @@ def difference(
             if grow and set(old) <= set(new):
                 continue
             hint = (
-                "; to add to it: --grow"
+                f"; to add to it: {grow_hint}"
                 if set(old) <= set(new)
                 else "; a resume never drops rows"
             )
@@ -261,9 +268,10 @@ def version_changes(recorded: dict, asked: dict) -> list[str]:
 class DirLock:
     """An exclusive `flock` on `path`, whose content names the holder."""
 
-    def __init__(self, path: Path, where: str):
+    def __init__(self, path: Path, where: str, option: str = "--out"):
         self.path = path
         self.where = where
+        self.option = option
         self.fd: int | None = None
 
     def acquire(self) -> dict | None:
@@ -277,7 +285,7 @@ class DirLock:
                 owner = _read_owner(fd)
                 os.close(fd)
                 raise RunError(
-                    f"--out: {self.where} is being written by {_owner(owner)}; "
+                    f"{self.option}: {self.where} is being written by {_owner(owner)}; "
                     "wait for it to end or choose another directory"
                 ) from None
             if _same_file(fd, self.path):
@@ -287,7 +295,7 @@ class DirLock:
         if previous and previous.get("host") != socket.gethostname():
             os.close(fd)
             raise RunError(
-                f"--out: {self.where} is locked by {_owner(previous)}, another "
+                f"{self.option}: {self.where} is locked by {_owner(previous)}, another "
                 f"host; if that run is gone, delete {self.path}"
             )
         record = {"pid": os.getpid(), "host": socket.gethostname(), "since": _now()}
@@ -367,9 +375,13 @@ class RunDir:
         resume: bool,
         grow: bool = False,
         labels: Mapping[str, str] = OPTIONS,
+        option: str = "--out",
+        grow_hint: str = "--grow",
         on_warning: Callable[[str], None] = warn,
     ):
         self.path = Path(path)
+        self.option = option  # the option that named the directory, for messages
+        self.grow_hint = grow_hint
         self.identity = identity
         self.resume = resume or grow
         self.grow = grow
@@ -377,7 +389,7 @@ class RunDir:
         self.warn = on_warning
         self.entry: dict = {}
         self._manifest: dict = {"invocations": []}
-        self._lock = DirLock(self.path / LOCK, str(self.path))
+        self._lock = DirLock(self.path / LOCK, str(self.path), option)
         self._started = 0.0
 
     def __enter__(self) -> RunDir:
@@ -436,7 +448,7 @@ class RunDir:
         if not path.exists():
             if _holds_files(self.path):
                 raise RunError(
-                    f"--out: {where} holds files but no {IDENTITY} (not a run "
+                    f"{self.option}: {where} holds files but no {IDENTITY} (not a run "
                     "directory, or one of an older version); choose a new or "
                     "empty directory"
                 )
@@ -444,15 +456,20 @@ class RunDir:
             return False, {}, []
         if not self.resume:
             raise RunError(
-                f"--out: {where} already holds a run; pass --resume to continue "
-                "it or choose another directory"
+                f"{self.option}: {where} already holds a run; pass --resume to "
+                "continue it or choose another directory"
             )
         try:
             recorded = json.loads(path.read_text())
         except (OSError, ValueError) as error:
             raise RunError(f"--resume: {path} is unreadable ({error})") from None
         problem = difference(
-            recorded, self.identity, where=where, grow=self.grow, labels=self.labels
+            recorded,
+            self.identity,
+            where=where,
+            grow=self.grow,
+            labels=self.labels,
+            grow_hint=self.grow_hint,
         )
         if problem:
             raise RunError(problem)

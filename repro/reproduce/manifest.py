@@ -1,14 +1,13 @@
-"""The run's identity (`run.json`) and its manifest (`manifest.json`).
+"""The reproduction's identity (`repro.rundir`: `identity.json`) and what one
+invocation records in the run's `manifest.json` (its entry's `reproduce`).
 
-Moved here unchanged from the single-module reproduce; timings and machine
-details live in the manifest, never in the claims.
+Timings and machine details live in the manifest, never in the claims.
 """
 
 from __future__ import annotations
 
 import datetime as dt
 import importlib.metadata
-import json
 import os
 import platform
 import subprocess
@@ -17,23 +16,28 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-from .. import files
-from .cli import ReproduceError, Settings
+from .. import rundir
+from .cli import Settings
 
 
-def _check_resumable(out: Path, settings: Settings, config) -> None:
-    """Refuse to mix runs with different seeds or configs in one directory."""
-    identity = {"seed": settings.seed, "config": config.to_dict()}
-    path = out / "run.json"
-    if path.exists():
-        previous = json.loads(path.read_text())
-        if previous != json.loads(json.dumps(identity)):
-            raise ReproduceError(
-                f"{out} holds a run with another seed or config; pass another "
-                "--run or --results-dir, or delete it"
-            )
-        return
-    files.write_json(path, identity)
+def reproduce_identity(settings: Settings, config, cells, calibration) -> dict:
+    """What a reproduction is: config, seed, cells' methods and IV policies,
+    episodes per cell, calibration and robustness sizes (`repro.rundir`)."""
+    methods = rundir.method_params(c.method for c in cells)
+    methods |= {
+        t.method: {"forced_actions": list(t.forced_actions)} for t in calibration
+    }
+    return rundir.identity(
+        "reproduce",
+        config=config,
+        root_seed=settings.seed,
+        scenarios=[c.scenario for c in cells],
+        methods=methods,
+        iv_policies=[c.iv_policy for c in cells] + ["forced"],
+        episodes=settings.episodes,
+        calibration_episodes=settings.calibration_episodes,
+        robustness_episodes=settings.robustness_episodes,
+    )
 
 
 def _versions() -> dict[str, str]:

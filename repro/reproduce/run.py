@@ -18,7 +18,7 @@ import pyarrow.parquet as pq
 
 import qgame
 
-from .. import files
+from .. import files, rundir
 from ..calibration import calibration_matrix, calibration_tasks
 from ..chunks import grid
 from ..config import SCENARIOS, load_config
@@ -26,7 +26,7 @@ from ..methods import get_method
 from ..runner import run_tasks
 from .cells import Cell, all_cells
 from .cli import ReproduceError, Settings, settings_from_args
-from .manifest import _check_resumable, _manifest
+from .manifest import _manifest, reproduce_identity
 from .table import ResultRow, table_rows, write_table
 
 
@@ -41,8 +41,6 @@ def run(settings: Settings, *, progress: bool | None = None) -> dict:
     _check_methods(cells)
     config = load_config(settings.config_path, settings.protocol)
     out = settings.out
-    out.mkdir(parents=True, exist_ok=True)
-    _check_resumable(out, settings, config)
     tasks = [
         task
         for c in cells
@@ -50,9 +48,26 @@ def run(settings: Settings, *, progress: bool | None = None) -> dict:
             [c.scenario], [c.method], [c.iv_policy], settings.episodes, settings.seed
         )
     ]
-    tasks += calibration_tasks(
+    calibration_grid = calibration_tasks(
         list(SCENARIOS), settings.calibration_episodes, settings.seed
     )
+    tasks += calibration_grid
+    identity = reproduce_identity(settings, config, cells, calibration_grid)
+    with rundir.RunDir(
+        out, identity, resume=True, option="--run", grow_hint="another --run"
+    ) as directory:
+        manifest = _reproduce(
+            settings, config, cells, tasks, directory, started, load_start, progress
+        )
+        directory.note(reproduce=manifest)
+    return manifest
+
+
+def _reproduce(
+    settings, config, cells, tasks, directory, started, load_start, progress
+):
+    """The reproduction's work inside its locked directory; its manifest record."""
+    out = settings.out
     print(
         f"reproduce: {len(cells)} cells x {settings.episodes} episodes + calibration "
         f"{settings.calibration_episodes} x 4 joint actions x {len(SCENARIOS)} "
@@ -75,6 +90,7 @@ def run(settings: Settings, *, progress: bool | None = None) -> dict:
         resume=True,
         progress=progress,
         recorder_factory=recorder,
+        on_stats=directory.add,
     )
     calibration = calibration_matrix([r for r in summary if r.iv_policy == "forced"])
     files.write_json(out / "calibration.json", calibration)
@@ -104,7 +120,6 @@ def run(settings: Settings, *, progress: bool | None = None) -> dict:
         "end": os.getloadavg()[0],
     }
     manifest["timings"] = decision_timings()
-    files.write_json(out / "manifest.json", manifest)
     return manifest
 
 

@@ -29,6 +29,7 @@ def main(argv: list[str]) -> None:
     rows = [r for r in table.to_pylist() if r["episode"] < limit]
     seeds = {(r["episode"], r["seed"]) for r in rows}
     manifest = json.loads((path.parents[1] / "manifest.json").read_text())
+    manifest = manifest["invocations"][0]["reproduce"]  # repro.rundir's manifest
     cells = [
         {k: getattr(r, k) for k in ("scenario", "method", "iv_policy", "episodes")}
         | {"collisions": r.collisions, "successes": r.successes}

@@ -2,7 +2,7 @@
 
 Checks that every output the reproduction promises exists and parses, that a
 second invocation resumes (no new episodes, identical table), and that a run
-directory is not reused with another seed.
+directory is not reused with another seed (`repro.rundir`).
 """
 
 from __future__ import annotations
@@ -163,7 +163,8 @@ def test_report_embeds_a_finished_sweep_figure(tmp_path):
 
 def test_manifest_has_what_a_rerun_needs(quick):
     _, out, _ = quick
-    manifest = json.loads((out / "manifest.json").read_text())
+    invocations = json.loads((out / "manifest.json").read_text())["invocations"]
+    manifest = invocations[0]["reproduce"]  # the first invocation's own record
     for name in ("python", "numpy", "highway-env", "gymnasium", "rerun-sdk"):
         assert manifest["versions"][name]
     assert manifest["root_seed"] == 0
@@ -196,7 +197,7 @@ def test_rerun_resumes_and_reproduces_the_table(quick, capsys):
 def test_another_seed_in_the_same_run_directory_is_refused(quick, capsys):
     tmp, _, _ = quick
     assert cli.main(_argv(tmp, seed=5)) == 2
-    assert "another seed or config" in capsys.readouterr().err
+    assert "--seed: " in capsys.readouterr().err
 
 
 def test_robustness_covers_every_method_under_each_preset(quick):
