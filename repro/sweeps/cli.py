@@ -27,13 +27,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--resume", action="store_true", help="continue a sweep in --out"
     )
+    parser.add_argument(
+        "--protocol",
+        default=None,
+        help="protocol preset laid over the sweep's base config: a shipped name "
+        "(python -m repro protocols) or a .toml file (default: paper)",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
     """Run the sweep the parsed `args` name; print its cells; exit status."""
     if args.workers is not None and args.workers < 1:
         raise SweepError(f"--workers: must be >= 1, got {args.workers}")
-    sweep = load_sweep(rundir.config_file("--config", resolve(args.config)))
+    sweep = load_sweep(
+        rundir.config_file("--config", resolve(args.config)), args.protocol
+    )
     out = DEFAULT_OUT / sweep.name if args.out is None else args.out
     out = rundir.out_dir("--out", out)
     try:

@@ -125,18 +125,22 @@ def shipped_sweeps() -> list[str]:
     return sorted(p.stem for p in SWEEP_DIR.glob("*.toml"))
 
 
-def load_sweep(name_or_path: str | Path) -> Sweep:
-    """Read and validate a sweep file."""
+def load_sweep(name_or_path: str | Path, protocol: str | None = None) -> Sweep:
+    """Read and validate a sweep file; `protocol` is a preset laid over its base
+    config (`repro.config.load_config`)."""
     path = resolve(name_or_path)
     try:
         raw = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as error:
         raise SweepError(f"sweep: {path} is not valid TOML ({error})") from None
-    return sweep_from_dict(raw, path.stem, path.parent)
+    return sweep_from_dict(raw, path.stem, path.parent, protocol)
 
 
-def sweep_from_dict(raw: dict, name: str, root: Path = SWEEP_DIR) -> Sweep:
-    """Validate a sweep given as nested dicts; `root` resolves `base_config` paths."""
+def sweep_from_dict(
+    raw: dict, name: str, root: Path = SWEEP_DIR, protocol: str | None = None
+) -> Sweep:
+    """Validate a sweep given as nested dicts; `root` resolves `base_config` paths,
+    `protocol` is a preset laid over the base config."""
     _known("", raw, TOP_KEYS)
     description = _typed("description", raw.get("description", ""), str)
     episodes = _typed("episodes", raw.get("episodes"), int)
@@ -147,7 +151,7 @@ def sweep_from_dict(raw: dict, name: str, root: Path = SWEEP_DIR) -> Sweep:
     base_path = root / base_name
     if not base_path.is_file():
         base_path = CONFIG_DIR / f"{Path(base_name).stem}.toml"
-    base = load_config(base_path)
+    base = load_config(base_path, protocol)
     family = raw.get("family")
     if family is not None and family not in FAMILIES:
         raise SweepError(f"family: unknown {family!r}; allowed: {', '.join(FAMILIES)}")

@@ -126,3 +126,15 @@ def test_the_shipped_uncertainty_sweep_covers_every_method():
     sweep = sweeps.load_sweep("uncertainty")
     assert {c.method for c in sweep.cells()} == set(methods())
     assert len(sweep.cells()) == len(methods()) * 3 * 3 * 2
+
+
+def test_a_protocol_preset_is_laid_over_the_sweeps_base(tmp_path):
+    from repro.config import load_config
+
+    sweep = sweeps.sweep_from_dict(TINY, "tiny", protocol="noisy-perception")
+    assert sweep.base == load_config(protocol="noisy-perception")
+    code = main(
+        ["sweep", "--config", "qg-u1-gamma-theta", "--protocol", "nonsense",
+         "--out", str(tmp_path / "s")]
+    )  # fmt: skip
+    assert code == 2

@@ -47,7 +47,6 @@ def installed_example():
         methods.methods.cache_clear()
 
 
-@pytest.mark.slow
 def test_an_installed_method_is_listed_run_and_swept(installed_example, tmp_path):
     listed = _repro("methods")
     assert listed.returncode == 0 and "timid" in listed.stdout
