@@ -121,7 +121,8 @@ def settings_from_args(args: argparse.Namespace) -> Settings:
         try:
             resolve_protocol(args.protocol)
         except ConfigError as error:
-            raise ReproduceError(f"--protocol: {error}") from None
+            message = str(error).removeprefix("protocol: ")
+            raise ReproduceError(f"--protocol: {message}") from None
     return Settings(
         run=args.run or ("quick" if args.quick else "full"),
         episodes=episodes,

@@ -44,3 +44,13 @@ def test_a_clear_winner_is_reproduced_and_a_tie_is_not():
     assert statuses[(PRESETS[0], "merging", "CR")] == "underpowered"
     # with no paper margin the power is for 10 points, which 400 episodes have
     assert statuses[(PRESETS[0], "merging", "SR")] == "not reproduced"
+
+
+def test_reproduce_refuses_an_unknown_protocol_in_one_line(tmp_path, capsys):
+    from repro import cli
+
+    argv = ["reproduce", "--quick", "--protocol", "nope"]
+    assert cli.main([*argv, "--results-dir", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --protocol: unknown 'nope'") and err.count("\n") == 1
+    assert not any(tmp_path.iterdir())
