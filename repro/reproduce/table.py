@@ -15,7 +15,10 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .. import files, paper
+from ..calibration import predicted_rate
 from ..metrics import Z_95, CellResult
 from ..paper import PaperRow
 from .cells import Cell
@@ -137,14 +140,15 @@ def predicted_collision_rate(members: list[dict], calibration: dict) -> float | 
     """Calibration's CR for these episodes: the EV's marginal at its decision,
     the IV's realised action, sum_j P_EV(j) P(collision | s_j,k); None without
     a game model."""
-    if not members or any(math.isnan(e["p00"]) for e in members):
+    if not members or any(
+        math.isnan(e["p00"]) or e["iv_action"] not in (0, 1) for e in members
+    ):
         return None
-    cells = calibration[members[0]["scenario"]]
     total = 0.0
     for e in members:
-        k = e["iv_action"]
-        ev = (e["p00"] + e["p01"], e["p10"] + e["p11"])
-        total += sum(ev[j] * cells[f"s{j}{k}"]["p_collision"] for j in (0, 1))
+        ev = np.array([e["p00"] + e["p01"], e["p10"] + e["p11"]])
+        joint = np.outer(ev, np.eye(2)[e["iv_action"]])  # the IV's realised action
+        total += predicted_rate(calibration, e["scenario"], joint, "collision")
     return total / len(members)
 
 
