@@ -88,10 +88,10 @@ def method_params(names: Iterable[str]) -> dict[str, dict]:
     return {name: get_method(name).params() for name in dict.fromkeys(names)}
 
 
-def versions() -> dict[str, str]:
-    """Python, the git commit of the checkout (if any) and `VERSIONED`."""
+def versions(extra: tuple[str, ...] = ()) -> dict[str, str]:
+    """Python, the git commit of the checkout (if any), `VERSIONED` and `extra`."""
     found = {"python": sys.version.split()[0], "git_commit": _git_commit()}
-    for name in VERSIONED:
+    for name in (*VERSIONED, *extra):
         try:
             found[name] = importlib.metadata.version(name)
         except importlib.metadata.PackageNotFoundError:

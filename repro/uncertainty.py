@@ -97,10 +97,11 @@ class IvSchedule:
         low, high = u.iv_onset_delay_s
         self.onset_s = rng.uniform(low, high) if high > 0 else 0.0
         self.switches: list[tuple[float, int]] = []  # (t, new action), for the log
-        if self.onset_s > 0:
-            scene.iv.behaviour = Hold(scene.initial.iv_v0_mps)
-        else:
+        self.started = self.onset_s == 0
+        if self.started:
             self._act()
+        else:
+            scene.iv.behaviour = Hold(scene.initial.iv_v0_mps)
 
     def _act(self) -> None:
         world, scene = self.scene.scenario, self.scene
@@ -112,9 +113,10 @@ class IvSchedule:
 
     def step(self, t: float) -> None:
         """Start the action at its onset; switch at rate `iv_switch_rate_hz`."""
-        if 0 < self.onset_s <= t + 1e-9 and t - self.dt < self.onset_s - 1e-9:
+        if not self.started and t >= self.onset_s - 1e-9:
+            self.started = True
             self._act()
-        if not self.rate or self.action == REACTIVE_ACTION or t < self.onset_s:
+        if not (self.started and self.rate) or self.action == REACTIVE_ACTION:
             return
         if self.rng.random() < 1.0 - math.exp(-self.rate * self.dt):
             new = iv_action(self.policy, self.scene.scenario.game, self.rng)

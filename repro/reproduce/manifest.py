@@ -7,16 +7,14 @@ Timings and machine details live in the manifest, never in the claims.
 from __future__ import annotations
 
 import datetime as dt
-import importlib.metadata
 import os
 import platform
-import subprocess
 import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
 
-from .. import rundir
+from .. import identity, rundir
 from .cli import Settings
 
 
@@ -40,36 +38,8 @@ def reproduce_identity(settings: Settings, config, cells, calibration) -> dict:
     )
 
 
-def _versions() -> dict[str, str]:
-    versions = {"python": sys.version.split()[0]}
-    for dist in (
-        "qgame-driving",
-        "numpy",
-        "highway-env",
-        "gymnasium",
-        "rerun-sdk",
-        "matplotlib",
-        "pyarrow",
-    ):
-        try:
-            versions[dist] = importlib.metadata.version(dist)
-        except importlib.metadata.PackageNotFoundError:
-            versions[dist] = "not installed"
-    return versions
-
-
-def _git_commit() -> str | None:
-    try:
-        result = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            capture_output=True,
-            text=True,
-            cwd=Path(__file__).parent,
-            check=True,
-        )
-    except (OSError, subprocess.CalledProcessError):
-        return None
-    return result.stdout.strip()
+REPORT_PACKAGES = ("rerun-sdk", "matplotlib", "scipy")
+"""Packages the report depends on, recorded beside the identity's."""
 
 
 def _cpu_model() -> str:
@@ -84,14 +54,15 @@ def _cpu_model() -> str:
 
 def _manifest(settings, config, started, tasks, summary, run_rrd) -> dict:
     rrd_files = list((settings.rrd_root / settings.run).rglob("*.rrd"))
+    found = identity.versions(REPORT_PACKAGES)
     ended = time.time()
     return {
         "command": [sys.executable, "-m", "repro", *sys.argv[1:]],
         "settings": asdict(settings),
         "root_seed": settings.seed,
         "config": config.to_dict(),
-        "versions": _versions(),
-        "git_commit": _git_commit(),
+        "versions": {k: v for k, v in found.items() if k != "git_commit"},
+        "git_commit": found["git_commit"],
         "machine": {
             "platform": platform.platform(),
             "cpu": _cpu_model(),

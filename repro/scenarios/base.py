@@ -25,6 +25,7 @@ import qgame
 
 from .. import paper
 from ..paper import PaperRow
+from ..schema import Range
 from ..vehicles import ActorVehicle, Hold, ReactTo
 
 TAU_SPEED_S = 1.0 / ControlledVehicle.KP_A  # time constant of highway-env's speed loop
@@ -175,6 +176,34 @@ def travel_m(v0_mps: float, target_mps: float, t_s: float) -> float:
     return target_mps * t_s - (target_mps - v0_mps) * TAU_SPEED_S * (
         1.0 - np.exp(-t_s / TAU_SPEED_S)
     )
+
+
+def approach_initial(
+    rng: np.random.Generator,
+    distance_m: Range,
+    ev_speed_mps: Range,
+    iv_speed_mps: Range,
+    offset_m: Range,
+    ev_delta_mps: float,
+    iv_delta_mps: float,
+    window_s: float,
+) -> Initial:
+    """Initial conditions of an EV that approaches the conflict point while the IV
+    heads for it on its own path (roundabout, intersection).
+
+    The EV starts `distance_m` before the conflict point, holds v0 for the window,
+    then tracks v0 + `ev_delta_mps` (its first action) and arrives at t_c; the IV
+    starts where, tracking v0 + `iv_delta_mps` (its first action) from t = 0, it is
+    `offset_m` past the conflict point at t_c. Draw order: distance, EV speed, IV
+    speed, offset.
+    """
+    ev_d0 = rng.uniform(*distance_m)
+    ev_v0 = rng.uniform(*ev_speed_mps)
+    iv_v0 = rng.uniform(*iv_speed_mps)
+    offset = rng.uniform(*offset_m)
+    t_c = arrival_s(ev_d0, ev_v0, ev_v0 + ev_delta_mps, window_s)
+    iv_back = travel_m(iv_v0, iv_v0 + iv_delta_mps, t_c) - offset
+    return Initial(ev_d0, ev_v0, iv_back, iv_v0, offset)
 
 
 def arrival_s(

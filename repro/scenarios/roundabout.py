@@ -19,13 +19,11 @@ from ..schema import Range, check_ranges
 from ..vehicles import Hold, YieldTo
 from .base import (
     LENGTH_M,
-    Initial,
     Scenario,
     Scene,
     add_background,
-    arrival_s,
+    approach_initial,
     place,
-    travel_m,
 )
 
 
@@ -100,13 +98,11 @@ class Roundabout(Scenario):
 
     def sample_initial(self, rng, window_s):
         c = self.config
-        ev_d0 = rng.uniform(*c.ev_distance_to_entry_m)
-        ev_v0 = rng.uniform(*c.ev_speed_mps)
-        iv_v0 = rng.uniform(*c.iv_speed_mps)
-        offset = rng.uniform(*c.conflict_offset_m)
-        t_c = arrival_s(ev_d0, ev_v0, ev_v0 + c.ev_accelerate_delta_mps, window_s)
-        iv_back = travel_m(iv_v0, iv_v0 + c.iv_accelerate_delta_mps, t_c) - offset
-        return Initial(ev_d0, ev_v0, iv_back, iv_v0, offset)
+        return approach_initial(
+            rng, c.ev_distance_to_entry_m, c.ev_speed_mps, c.iv_speed_mps,
+            c.conflict_offset_m, c.ev_accelerate_delta_mps,
+            c.iv_accelerate_delta_mps, window_s,
+        )  # fmt: skip
 
     def build(self, initial, road_rng, background=0):
         road = Road(network=self.network, np_random=road_rng)

@@ -68,14 +68,16 @@ def test_example_recording_names_in_the_docs_are_names_a_run_writes():
 
 @pytest.mark.skipif(shutil.which("git") is None, reason="needs git")
 @pytest.mark.parametrize("directory", ["runs", "sweeps_out", "results", "rrd_out"])
-def test_output_directories_are_ignored_by_git(directory):
-    inside = subprocess.run(
-        ["git", "rev-parse", "--is-inside-work-tree"], cwd=ROOT, capture_output=True
-    )
-    if inside.returncode != 0:
-        pytest.skip("not a git checkout")
+def test_output_directories_are_ignored_by_git(directory, tmp_path):
+    """The project's .gitignore, in a fresh repository (so a source tree that is
+    not a checkout is tested too)."""
+    subprocess.run(["git", "init", "-q", str(tmp_path)], check=True)
+    shutil.copy(ROOT / ".gitignore", tmp_path / ".gitignore")
     path = f"{directory}/demo/episodes.parquet"
-    assert subprocess.run(["git", "check-ignore", "-q", path], cwd=ROOT).returncode == 0
+    ignored = subprocess.run(["git", "check-ignore", "-q", path], cwd=tmp_path)
+    assert ignored.returncode == 0
+    kept = subprocess.run(["git", "check-ignore", "-q", "repro/x.py"], cwd=tmp_path)
+    assert kept.returncode == 1
 
 
 def test_ci_runs_the_readme_test_command():

@@ -165,7 +165,7 @@ def test_manifest_has_what_a_rerun_needs(quick):
     _, out, _ = quick
     invocations = json.loads((out / "manifest.json").read_text())["invocations"]
     manifest = invocations[0]["reproduce"]  # the first invocation's own record
-    for name in ("python", "numpy", "highway-env", "gymnasium", "rerun-sdk"):
+    for name in ("python", "numpy", "highway-env", "gymnasium", "rerun-sdk", "scipy"):
         assert manifest["versions"][name]
     assert manifest["root_seed"] == 0
     assert manifest["config"]["protocol"]["decision"]
