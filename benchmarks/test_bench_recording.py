@@ -1,53 +1,52 @@
-"""Cost of the Rerun logging: an episode alone against the episode plus its `.rrd`.
+"""Cost of the Rerun recordings: time beside an episode's, and bytes per episode.
 
-Run with ``pytest benchmarks/test_bench_recording.py --benchmark-columns=median,mean``;
-the overhead ratios and the `.rrd` sizes are printed at the end of the module.
-A round simulates the same 10 default episodes (qg-g4, uniform IV, seeds 0-9)
-of one scenario, without and with `record_episode`; `record_episode` is also
-timed alone on stored traces. Nothing here asserts a timing.
+Run with ``nox -s bench -- benchmarks/test_bench_recording.py``; the ratios and
+sizes are printed at the end of the module. A round simulates the same default
+episodes (qg-g4, uniform IV, episodes 0-19 of root seed 0) of one scenario,
+without recording and with the worker's recording (the episode's `.rrd` bytes,
+`EpisodeRecorder`), side by side; the driver's side (spooling the bytes and
+merging them into the cell file, `RecordingStore`) is timed on the same
+episodes. Nothing here asserts a timing.
 """
 
 import itertools
-import os
+import shutil
 
 import pytest
 
 from repro import recording
+from repro.chunks import episode_seed
 from repro.config import RunConfig
 from repro.episode import Trace, run_episode
-from repro.methods import get_method
 
 CONFIG = RunConfig()
 METHOD, IV_POLICY = "qg-g4", "uniform"
-SEEDS = range(10)
+EPISODES = range(20)
 SCENARIOS = ("merging", "roundabout")
+FULL_REPRODUCTION = 18_000  # recorded episodes of a full `python -m repro reproduce`
 MEDIANS: dict[str, float] = {}
-SIZES: dict[str, list[int]] = {}
+SIZES: dict[str, float] = {}
 
 
 def _summary() -> list[str]:
-    if not MEDIANS:
-        return []
-    n = len(SEEDS)
+    n = len(EPISODES)
     lines = ["", f"recording benchmark summary ({METHOD}, {IV_POLICY}, medians)"]
     for s in SCENARIOS:
-        if {f"{s}_alone", f"{s}_rrd"} <= MEDIANS.keys():
-            alone, logged = MEDIANS[f"{s}_alone"], MEDIANS[f"{s}_rrd"]
+        alone, worker = MEDIANS.get(f"{s}_alone"), MEDIANS.get(f"{s}_recorded")
+        if alone and worker:
+            driver = MEDIANS.get(f"{s}_driver", 0.0)
             lines.append(
-                f"  {s}: episode {alone / n * 1e3:.1f} ms, episode + .rrd "
-                f"{logged / n * 1e3:.1f} ms, ratio {logged / alone:.2f}"
-            )
-        if {f"{s}_alone", f"{s}_record_only"} <= MEDIANS.keys():
-            alone, only = MEDIANS[f"{s}_alone"], MEDIANS[f"{s}_record_only"]
-            lines.append(
-                f"  {s}: record_episode alone {only / n * 1e3:.1f} ms, "
-                f"(episode + record) / episode = {(alone + only) / alone:.2f}"
+                f"  {s}: episode {alone / n * 1e3:.1f} ms; with its recording "
+                f"{worker / n * 1e3:.1f} ms ({worker / alone - 1:+.1%}); driver "
+                f"{driver / n * 1e3:.1f} ms; worker + driver "
+                f"{(worker + driver) / alone - 1:+.1%}"
             )
         if s in SIZES:
-            sizes = SIZES[s]
+            per = SIZES[s]
+            full = per * FULL_REPRODUCTION / 1e6
             lines.append(
-                f"  {s}: .rrd mean {sum(sizes) / len(sizes) / 1e3:.1f} kB, "
-                f"max {max(sizes) / 1e3:.1f} kB over {len(sizes)} files"
+                f"  {s}: {per / 1e3:.1f} kB per episode in its cell file; "
+                f"{FULL_REPRODUCTION} such episodes: {full:.0f} MB"
             )
     return lines
 
@@ -57,53 +56,44 @@ def report(print_summary):
     print_summary(_summary)
 
 
-def _simulate(scenario, traced):
+def _simulate(scenario, recorder=None):
     out = []
-    for seed in SEEDS:
-        trace = Trace() if traced else None
-        result = run_episode(
-            CONFIG, scenario, METHOD, IV_POLICY, seed, seed, trace=trace
+    for episode in EPISODES:
+        trace = Trace() if recorder else None
+        seed = episode_seed(0, episode)
+        row = run_episode(
+            CONFIG, scenario, METHOD, IV_POLICY, seed, episode, trace=trace
         )
-        out.append((result, trace))
+        out.append((row, recorder(row, trace) if recorder else None))
     return out
 
 
-def _record(root, scenario, episodes):
-    params = get_method(METHOD).params()
-    for result, trace in episodes:
-        recording.record_episode(
-            recording.episode_rrd_path(root, "bench", result),
-            result,
-            trace,
-            CONFIG,
-            scenario,
-            params,
-        )
-
-
-def _episodes(scenario, root=None):
-    episodes = _simulate(scenario, traced=root is not None)
-    if root is not None:
-        _record(root, scenario, episodes)
+def _store(root, scenario, recorded):
+    shutil.rmtree(root / "run", ignore_errors=True)
+    store = recording.RecordingStore(str(root), "run")
+    for start in range(0, len(recorded), 10):  # two runner chunks
+        store.add(recorded[start : start + 10])
+    (cell,) = store.finish()
+    return cell
 
 
 @pytest.mark.parametrize(
-    "scenario, logged", list(itertools.product(SCENARIOS, (False, True)))
+    "scenario, recorded", list(itertools.product(SCENARIOS, (False, True)))
 )
-def test_episode_with_and_without_rrd(benchmark, tmp_path, scenario, logged):
+def test_episode_with_and_without_its_recording(benchmark, scenario, recorded):
     benchmark.group = scenario
-    root = tmp_path if logged else None
-    benchmark.pedantic(_episodes, args=(scenario, root), rounds=5, warmup_rounds=1)
-    MEDIANS[f"{scenario}_{'rrd' if logged else 'alone'}"] = benchmark.stats.stats.median
-    if logged:
-        SIZES[scenario] = [os.path.getsize(p) for p in tmp_path.rglob("*.rrd")]
+    recorder = recording.EpisodeRecorder(CONFIG).record if recorded else None
+    benchmark.pedantic(_simulate, args=(scenario, recorder), rounds=5, warmup_rounds=1)
+    key = "recorded" if recorded else "alone"
+    MEDIANS[f"{scenario}_{key}"] = benchmark.stats.stats.median
 
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
-def test_record_episode_alone(benchmark, tmp_path, scenario):
+def test_driver_writes_a_cell(benchmark, tmp_path, scenario):
     benchmark.group = scenario
-    episodes = _simulate(scenario, traced=True)
-    benchmark.pedantic(
-        _record, args=(tmp_path, scenario, episodes), rounds=5, warmup_rounds=1
+    recorded = _simulate(scenario, recording.EpisodeRecorder(CONFIG).record)
+    cell = benchmark.pedantic(
+        _store, args=(tmp_path, scenario, recorded), rounds=5, warmup_rounds=1
     )
-    MEDIANS[f"{scenario}_record_only"] = benchmark.stats.stats.median
+    MEDIANS[f"{scenario}_driver"] = benchmark.stats.stats.median
+    SIZES[scenario] = cell.stat().st_size / len(recorded)

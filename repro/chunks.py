@@ -1,8 +1,9 @@
 """Episodes as tasks, and running a chunk of them in one process.
 
 This is what every backend runs (the local process pool of `repro.runner`,
-Ray's workers in `repro.ray_backend`): a chunk of `Task`s in, one
-`EpisodeResult` per task out, an episode that raises recorded as an error row.
+Ray's workers in `repro.ray_backend`): a chunk of `Task`s in, one `Finished`
+per task out (the `EpisodeResult` and, if it was recorded, its `.rrd` bytes for
+the driver to write), an episode that raises recorded as an error row.
 Seeds form a tree: episode i of a run with root seed r gets the seed drawn from
 `SeedSequence(r)`'s i-th child, the same for every (scenario, method, IV
 policy) cell, so no row depends on worker count or completion order.
@@ -15,6 +16,7 @@ import traceback
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -23,7 +25,7 @@ from .episode import EpisodeResult, Trace, run_episode
 
 CHUNK_EPISODES = 20  # episodes per worker task: small enough for steady progress
 RECYCLE_CHUNKS = 50  # with recordings, a worker is replaced after this many chunks:
-# rerun-sdk keeps ~1 MB per written recording alive in the writing process
+# rerun-sdk keeps memory per encoded recording alive in the encoding process
 
 
 @dataclass(frozen=True)
@@ -66,7 +68,14 @@ def grid(
     ]
 
 
-Recorder = Callable[[EpisodeResult, Trace], None]
+Recorder = Callable[[EpisodeResult, Trace], bytes | None]
+
+
+class Finished(NamedTuple):
+    """One episode's row and its recording's `.rrd` bytes (None: not recorded)."""
+
+    row: EpisodeResult
+    rrd: bytes | None = None
 
 
 def chunks(tasks: list[Task], size: int) -> Iterator[list[Task]]:
@@ -78,10 +87,10 @@ def run_chunk(
     config: RunConfig,
     tasks: list[Task],
     recorder_factory: Callable[[], Recorder | None] | None = None,
-) -> list[EpisodeResult]:
+) -> list[Finished]:
     """Run a chunk of episodes in this process; an episode that raises is recorded."""
     recorder = recorder_factory() if recorder_factory else None
-    rows = []
+    done = []
     for task in tasks:
         trace = Trace() if recorder else None
         try:
@@ -96,12 +105,10 @@ def run_chunk(
                 trace=trace,
             )
         except Exception as error:  # recorded, the run goes on
-            row = error_row(task, error)
+            done.append(Finished(error_row(task, error)))
         else:
-            if recorder:
-                recorder(row, trace)
-        rows.append(row)
-    return rows
+            done.append(Finished(row, recorder(row, trace) if recorder else None))
+    return done
 
 
 def error_row(task: Task, error: Exception) -> EpisodeResult:

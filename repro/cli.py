@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
-from . import reproduce, rundir, sweeps
+from . import reproduce, rundir, show, sweeps
 from .calibration import calibrate
 from .chunks import grid
 from .config import SCENARIOS, ConfigError, load_config, protocol_presets
@@ -21,6 +22,7 @@ from .iv_policies import IV_POLICIES
 from .methods import get_method, methods
 from .metrics import CellResult
 from .outcomes import OUTCOMES
+from .recording_options import RRD_LAYOUTS, RRD_MODES
 from .rundir import RunDir, RunError
 from .runner import run_tasks
 
@@ -54,7 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
     _backend_options(run)
     run.add_argument(
         "--rrd",
-        choices=("all", "failures", "none"),
+        choices=RRD_MODES,
         default="all",
         help="which episodes get a Rerun .rrd (default: all)",
     )
@@ -62,6 +64,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--rrd-dir",
         default="rrd_out",
         help="root of the .rrd files: RRD_DIR/<name of --out>/... (default: rrd_out)",
+    )
+    run.add_argument(
+        "--rrd-layout",
+        choices=RRD_LAYOUTS,
+        default="cell",
+        help="one .rrd per cell holding its episodes, or one per episode "
+        "(default: cell)",
     )
 
     sweep = commands.add_parser("sweep", help="run a parameter sweep (repro/sweeps/)")
@@ -77,6 +86,11 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_arguments(
         commands.add_parser(
             "reproduce", help="the paper's table, figures and claims, side by side"
+        )
+    )
+    show.add_arguments(
+        commands.add_parser(
+            "show", help="open chosen episodes of a run in the Rerun viewer"
         )
     )
     return parser
@@ -147,11 +161,13 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "reproduce":
             _check_reproduce_paths(args)
             return reproduce.main(args)
+        if args.command == "show":
+            return show.main(args)
         config = _validate(args)
         if args.command == "calibrate":
             return _calibrate(args, config)
         return _run(args, config)
-    except (UsageError, ConfigError, RunError) as error:
+    except (UsageError, ConfigError, RunError, show.ShowError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
     except ModuleNotFoundError as error:
@@ -180,13 +196,19 @@ def _run(args, config) -> int:
     )
     tasks = grid(scenarios, method_names, iv_policies, args.episodes, args.seed)
     run_name = args.out.resolve().name
-    recorder = None
+    store = recorder = None
     if args.rrd != "none":
-        from .recording import EpisodeRecorder, record_run
+        from .recording import RecordingStore, record_run
 
-        recorder = EpisodeRecorder(str(args.rrd_dir), run_name, config, args.rrd)
+        store = RecordingStore(str(args.rrd_dir), run_name, args.rrd_layout)
+        recorder = store.recorder(config, args.rrd)
     with RunDir(args.out, identity, resume=args.resume, grow=args.grow) as directory:
-        directory.note(rrd=args.rrd, rrd_dir=str(args.rrd_dir))
+        directory.note(
+            rrd=args.rrd,
+            rrd_dir=str(Path(args.rrd_dir).resolve()),
+            rrd_layout=args.rrd_layout,
+            rrd_run=run_name,
+        )
         summary = run_tasks(
             tasks,
             config,
@@ -194,6 +216,7 @@ def _run(args, config) -> int:
             workers=args.workers,
             resume=directory.resume,
             recorder_factory=recorder,
+            recordings=store,
             backend=args.backend,
             address=args.address,
             on_stats=directory.add,

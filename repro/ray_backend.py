@@ -1,11 +1,12 @@
 """Run the runner's chunks as Ray tasks, on a local Ray instance or a cluster.
 
 `execute` has the contract of `repro.runner.execute_local`: it yields finished
-chunks (lists of `EpisodeResult`) as they complete, with at most two chunks
-per CPU in flight. A task whose worker dies is retried by Ray up to
-`MAX_RETRIES` times; a chunk that still fails is split into one-episode tasks,
-and an episode that fails on its own is recorded as an error row, never
-dropped. Ray stays an optional extra: only this module imports it.
+chunks (lists of `repro.chunks.Finished`: rows and recordings) as they
+complete, with at most two chunks per CPU in flight. A task whose worker dies
+is retried by Ray up to `MAX_RETRIES` times; a chunk that still fails is split
+into one-episode tasks, and an episode that fails on its own is recorded as an
+error row, never dropped. Ray stays an optional extra: only this module imports
+it.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import ray
 from .chunks import (
     CHUNK_EPISODES,
     RECYCLE_CHUNKS,
+    Finished,
     Recorder,
     Task,
     chunks,
@@ -26,7 +28,6 @@ from .chunks import (
     run_chunk,
 )
 from .config import RunConfig
-from .episode import EpisodeResult
 
 MAX_RETRIES = 2  # Ray re-runs a task this often after its worker died
 IN_FLIGHT_PER_CPU = 2  # tasks submitted but not yet collected, per CPU
@@ -62,7 +63,7 @@ def execute(
     recorder_factory: Callable[[], Recorder | None] | None,
     on_workers: Callable[[int], None] | None = None,
     address: str | None = None,
-) -> Iterator[list[EpisodeResult]]:
+) -> Iterator[list[Finished]]:
     """Yield finished chunks from Ray tasks; bounded in flight, failures recorded.
 
     `on_workers` is told how many CPUs run them (at most one per chunk).
@@ -94,4 +95,4 @@ def execute(
                     if len(chunk) > 1:
                         queue.extend([task] for task in reversed(chunk))
                     else:
-                        yield [error_row(chunk[0], error)]
+                        yield [Finished(error_row(chunk[0], error))]

@@ -2,11 +2,12 @@
 
 Tasks and seeds come from `repro.chunks` (no row depends on worker count or
 completion order). Finished chunks are written as part files with their
-checksums (`repro.parts`); `--resume` skips every episode already in a
-verified part file and runs again the episodes of a part that is not; at the
-end the parts are merged into `episodes.parquet` and summarised into
-`summary.json`. The command around a run (its identity, lock and manifest) is
-`repro.rundir`'s.
+checksums (`repro.parts`), each after its recordings (the bytes the workers
+return, written by a `repro.recording.RecordingStore`); `--resume` skips every
+episode already in a verified part file and runs again the episodes of a part
+that is not; at the end the parts are merged into `episodes.parquet` and
+summarised into `summary.json`, and the store writes its per-cell files. The
+command around a run (its identity, lock and manifest) is `repro.rundir`'s.
 """
 
 from __future__ import annotations
@@ -22,9 +23,16 @@ from pathlib import Path
 
 from . import files, parts
 from . import table as tables
-from .chunks import CHUNK_EPISODES, RECYCLE_CHUNKS, Recorder, Task, chunks, run_chunk
+from .chunks import (
+    CHUNK_EPISODES,
+    RECYCLE_CHUNKS,
+    Finished,
+    Recorder,
+    Task,
+    chunks,
+    run_chunk,
+)
 from .config import RunConfig
-from .episode import EpisodeResult
 from .metrics import CellResult, summarize
 from .rundir import RunError, RunStats, warn
 
@@ -40,6 +48,7 @@ def run_tasks(
     resume: bool = False,
     progress: bool | None = None,
     recorder_factory: Callable[[], Recorder | None] | None = None,
+    recordings=None,
     backend: str = "local",
     address: str | None = None,
     on_stats: Callable[[RunStats], None] | None = None,
@@ -47,7 +56,9 @@ def run_tasks(
     """Run `tasks` into `out_dir`; return the summary records (also in summary.json).
 
     `backend` is "local" (a process pool) or "ray" (`repro.ray_backend`, on the
-    Ray instance at `address`, or a local one if None). Raises `RunError` before
+    Ray instance at `address`, or a local one if None). The workers record with
+    `recorder_factory` and `recordings` (a `repro.recording.RecordingStore`)
+    writes what they return. Raises `RunError` before
     any work if `out_dir` holds results and not `resume`. `on_stats` gets what
     this call did (kept, ran, rejected parts, workers used), even if it fails.
     """
@@ -66,15 +77,19 @@ def run_tasks(
         stats.kept = len(tasks) - len(todo)
         workers = workers or os.cpu_count() or 1
         show = sys.stderr.isatty() if progress is None else progress
+        if recordings:
+            recordings.prune(done_keys)
 
         def used(count: int) -> None:
             stats.workers = count
 
         with _progress_bar(len(tasks), stats.kept, show) as bar:
-            for rows in execute(todo, config, workers, recorder_factory, used):
-                parts.write_part(parts_dir, rows)
-                stats.ran += len(rows)
-                bar.update(len(rows))
+            for finished in execute(todo, config, workers, recorder_factory, used):
+                if recordings:
+                    recordings.add(finished)
+                parts.write_part(parts_dir, [f.row for f in finished])
+                stats.ran += len(finished)
+                bar.update(len(finished))
         merged = _read_parts(parts_dir, stats)
     finally:
         if on_stats:
@@ -90,6 +105,8 @@ def run_tasks(
     files.write_parquet(out_dir / "episodes.parquet", episodes)
     summary = summarize(episodes)
     files.write_json(out_dir / "summary.json", [r.to_dict() for r in summary])
+    if recordings:
+        recordings.finish()
     return summary
 
 
@@ -142,7 +159,7 @@ def execute_local(
     workers: int,
     recorder_factory: Callable[[], Recorder | None] | None,
     on_workers: Callable[[int], None] | None = None,
-) -> Iterator[list[EpisodeResult]]:
+) -> Iterator[list[Finished]]:
     """Yield finished chunks; at most 2 x workers chunks are in flight.
 
     `on_workers` is told how many processes run them (at most one per chunk).

@@ -1,27 +1,31 @@
-"""Rerun recordings of episodes and runs, written to `.rrd` files for audit.
+"""Rerun recordings of episodes and runs, for audit.
 
-One episode gives one `.rrd` (`record_episode`): the road drawn from the
-scenario's highway-env network, the config, method parameters and seed as
-recording properties, and on the `sim_time` and `step` timelines the two
-vehicles as oriented boxes, their speeds and accelerations, the EV-IV
-distance, the decision distribution at each decision and the episode's events.
-A run gives one more `.rrd` (`record_run`) with its summary metrics per method.
-Each file is written through rerun-sdk's file sink by its own
-`RecordingStream` into a temporary name and then renamed, so a failed write
-never leaves a partial file or replaces an existing one. Layout and entity
-paths: `docs/recording.md`.
+A worker encodes each recorded episode into `.rrd` bytes in memory
+(`EpisodeRecorder`, `episode_recording`): the road drawn from the scenario's
+highway-env network, the row, method parameters and config as recording
+properties, and on the `sim_time` timeline the two vehicles, their speeds and
+accelerations, the EV-IV distance, the decision distribution at each decision
+and the episode's events. The driver writes the bytes it gets back
+(`RecordingStore`): by default one `.rrd` per cell with one recording per
+episode. A run gives one more `.rrd` (`record_run`) with its summary metrics
+per method. Every file is written atomically. Layout and entity paths:
+`docs/recording.md`.
 """
 
 from .episode import (
     RRD_MODES,
     EpisodeRecorder,
     episode_blueprint,
+    episode_recording,
     episode_rrd_path,
     record_episode,
     recording_id,
+    recording_name,
+    vehicle_segments,
 )
 from .road import OBSTACLE_COLOUR, box_outlines, road_lines
 from .run import record_run
+from .store import RecordingStore, cell_rrd_path, recording_ids
 from .streams import APPLICATION_ID, NAMESPACE, RecordingError
 
 __all__ = [
@@ -31,11 +35,17 @@ __all__ = [
     "RRD_MODES",
     "EpisodeRecorder",
     "RecordingError",
+    "RecordingStore",
     "box_outlines",
+    "cell_rrd_path",
     "episode_blueprint",
+    "episode_recording",
     "episode_rrd_path",
     "record_episode",
     "record_run",
     "recording_id",
+    "recording_ids",
+    "recording_name",
     "road_lines",
+    "vehicle_segments",
 ]

@@ -1,4 +1,9 @@
-"""One episode's recording: road, vehicles, series, decisions and events."""
+"""One episode's recording: road, vehicles, series, decisions and events.
+
+A worker encodes each recorded episode into `.rrd` bytes in memory
+(`episode_recording`); the driver writes them (`repro.recording.store`), so
+recordings reach the driver on every backend.
+"""
 
 from __future__ import annotations
 
@@ -11,20 +16,15 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+from highway_env.vehicle.kinematics import Vehicle
 
 from ..config import RunConfig
 from ..episode import EpisodeResult, Trace
 from ..methods import get_method
+from ..recording_options import RRD_MODES
 from ..scenarios import SCENARIO_CLASSES, Scenario, get_scenario
-from .road import box_outlines, log_road
-from .streams import (
-    NAMESPACE,
-    STEP_TIMELINE,
-    TIMELINE,
-    open_stream,
-    plain,
-    write_recording,
-)
+from .road import log_road
+from .streams import NAMESPACE, TIMELINE, encode, open_stream, plain, write_recording
 
 EV_COLOUR = (235, 110, 40)
 IV_COLOUR = (60, 140, 235)
@@ -42,7 +42,9 @@ SERIES_COLOURS = (
     (150, 200, 250),
     (230, 230, 230),
 )
-MARGINAL_ABSCISSA = (5.0, 6.0)  # the EV's marginal is drawn right of s00..s11
+PROBABILITY_ABSCISSA = (0.0, 1.0, 2.0, 3.0, 5.0, 6.0)  # s00..s11, then the marginal
+BODY_M = Vehicle.LENGTH - Vehicle.WIDTH  # a vehicle is a capsule: this segment,
+BODY_RADIUS_M = Vehicle.WIDTH / 2  # drawn with this radius, is 5 m x 2 m
 TRAJECTORY_EVERY = 3  # the static trajectories keep every third step
 LEVELS = {
     "INFO": rr.TextLogLevel.INFO,
@@ -51,8 +53,9 @@ LEVELS = {
 }
 
 
-def recording_id(result: EpisodeResult) -> str:
-    """The episode's recording id: a UUID5 of (scenario, method, IV policy, ...)."""
+def recording_id(result) -> str:
+    """The episode's recording id: a UUID5 of (scenario, method, IV policy,
+    episode, seed); `result` is any row with those attributes."""
     key = "/".join(
         str(v)
         for v in (
@@ -66,10 +69,47 @@ def recording_id(result: EpisodeResult) -> str:
     return str(uuid.uuid5(NAMESPACE, key))
 
 
+def recording_name(result) -> str:
+    """What the viewer's source list shows: the episode's cell and index."""
+    return (
+        f"{result.scenario} · {result.method} · {result.iv_policy} · "
+        f"episode {result.episode}"
+    )
+
+
 def episode_rrd_path(root: str | Path, run: str, result: EpisodeResult) -> Path:
-    """`root/<run>/<scenario>/<method>/ep<episode:05d>_<iv_policy>_seed<seed>.rrd`."""
+    """`root/<run>/<scenario>/<method>/ep<episode:05d>_<iv_policy>_seed<seed>.rrd`
+    (the `episode` layout)."""
     name = f"ep{result.episode:05d}_{result.iv_policy}_seed{result.seed}.rrd"
     return Path(root) / run / result.scenario / result.method / name
+
+
+def episode_recording(
+    result: EpisodeResult,
+    trace: Trace,
+    config: RunConfig,
+    method_params: Mapping[str, object],
+    *,
+    blueprint: bool = False,
+) -> bytes:
+    """The episode's recording as `.rrd` bytes (with its layout if `blueprint`).
+
+    `trace` is the one `run_episode` filled for `result`.
+    """
+    scenario = get_scenario(result.scenario, config)
+    rec = open_stream(recording_id(result))
+    index = [rr.TimeColumn(TIMELINE, duration=trace.arrays()["time_s"])]
+
+    def write() -> None:
+        rec.send_recording_name(recording_name(result))
+        _log_properties(rec, result, config, method_params)
+        log_road(rec, result.scenario)
+        _log_motion(rec, trace, index)
+        _log_decisions(rec, trace)
+        _log_events(rec, result, trace, scenario)
+
+    layout = episode_blueprint(result.scenario) if blueprint else None
+    return encode(rec, write, layout)
 
 
 def record_episode(
@@ -77,58 +117,52 @@ def record_episode(
     result: EpisodeResult,
     trace: Trace,
     config: RunConfig,
-    scenario_name: str,
     method_params: Mapping[str, object],
 ) -> Path:
-    """Write one episode's recording to `path` and return the path.
+    """Write one episode's recording, with its layout, to `path`; return the path.
 
-    `trace` is the one `run_episode` filled for `result`. Raises
-    `RecordingError` if `path` cannot be written.
+    Raises `RecordingError` if `path` cannot be written.
     """
-    scenario = get_scenario(scenario_name, config)
-    rec = open_stream(recording_id(result))
-
-    dt = 1.0 / config.protocol.simulation_frequency_hz
-    times = trace.arrays()["time_s"]
-    index = [
-        rr.TimeColumn(TIMELINE, duration=times),
-        rr.TimeColumn(STEP_TIMELINE, sequence=np.rint(times / dt).astype(np.int64)),
-    ]
-
-    def write() -> None:
-        _log_properties(rec, result, config, scenario_name, method_params)
-        log_road(rec, scenario_name)
-        _log_motion(rec, result, trace, index, dt)
-        _log_decisions(rec, trace, dt)
-        _log_events(rec, result, trace, scenario)
-
-    return write_recording(Path(path), rec, write, episode_blueprint(scenario_name))
+    data = episode_recording(result, trace, config, method_params, blueprint=True)
+    return write_recording(Path(path), data)
 
 
 def episode_blueprint(scenario_name: str) -> rrb.Blueprint:
-    """The default layout: the road on top; decision bars, time series, text log."""
+    """The layout: the road framed on the interaction area on top; below it the
+    decision bars, the time series and the event log."""
     x_range, y_range = SCENARIO_CLASSES[scenario_name].view_bounds_m
     return rrb.Blueprint(
         rrb.Vertical(
             rrb.Spatial2DView(
                 origin="road",
+                name="road",
                 visual_bounds=rrb.VisualBounds2D(x_range=x_range, y_range=y_range),
             ),
             rrb.Horizontal(
-                rrb.BarChartView(origin="decision"),
-                rrb.TimeSeriesView(origin="series"),
-                rrb.TextLogView(origin="events"),
+                rrb.BarChartView(origin="decision", name="P(s00..s11) | EV marginal"),
+                rrb.TimeSeriesView(origin="series", name="kinematics"),
+                rrb.TextLogView(origin="events", name="events"),
             ),
+            row_shares=[3, 2],
         ),
+        rrb.SelectionPanel(state="collapsed"),  # the road gets the full width
+        rrb.TimePanel(state="collapsed"),  # the play controls and the cursor
     )
 
 
-def _log_properties(rec, result, config, scenario_name, method_params) -> None:
+def vehicle_segments(states: np.ndarray) -> np.ndarray:
+    """Each vehicle's body axis (n, 2, 2) at rows [x, y, heading, ...]: drawn
+    with radius `BODY_RADIUS_M` it covers the 5 m x 2 m vehicle."""
+    half = 0.5 * BODY_M * np.stack([np.cos(states[:, 2]), np.sin(states[:, 2])], 1)
+    return np.stack([states[:, :2] - half, states[:, :2] + half], axis=1)
+
+
+def _log_properties(rec, result, config, method_params) -> None:
     """One property: a one-line summary, the row and the parameters as JSON."""
     params = {
         "method": {k: plain(v) for k, v in method_params.items()},
         "protocol": asdict(config.protocol),
-        scenario_name: asdict(config.scenario(scenario_name)),
+        result.scenario: asdict(config.scenario(result.scenario)),
     }
     rec.send_property(
         "episode",
@@ -141,7 +175,7 @@ def _log_properties(rec, result, config, scenario_name, method_params) -> None:
     )
 
 
-def _log_motion(rec, result: EpisodeResult, trace: Trace, index: list, dt) -> None:
+def _log_motion(rec, trace: Trace, index: list) -> None:
     arrays = trace.arrays()
     ev, iv = arrays["ev"], arrays["iv"]
     rec.log(
@@ -160,33 +194,38 @@ def _log_motion(rec, result: EpisodeResult, trace: Trace, index: list, dt) -> No
         rr.LineStrips2D.from_fields(
             colors=[EV_COLOUR, IV_COLOUR],
             labels=["EV", "IV"],
-            radii=[0.25],
+            radii=[BODY_RADIUS_M],
             draw_order=10.0,
         ),
         static=True,
         strict=True,
     )
-    outlines = np.stack([box_outlines(ev), box_outlines(iv)], axis=1)
+    bodies = np.stack([vehicle_segments(ev), vehicle_segments(iv)], axis=1)
     rec.send_columns(
         "road/vehicles",
         indexes=index,
-        columns=rr.LineStrips2D.columns(strips=outlines.reshape(-1, 5, 2)).partition(
+        columns=rr.LineStrips2D.columns(strips=bodies.reshape(-1, 2, 2)).partition(
             np.full(len(ev), 2)
         ),
         strict=True,
     )
-    for t, x, y, heading in trace.perceived:  # the IV as the EV perceived it
-        rec.set_time(TIMELINE, duration=t)
-        rec.set_time(STEP_TIMELINE, sequence=int(np.rint(t / dt)))
+    if trace.perceived:  # the IV as the EV perceived it at each decision
+        perceived = np.array(trace.perceived)
         rec.log(
             "road/iv_perceived",
-            rr.LineStrips2D(
-                box_outlines(np.array([[x, y, heading]])),
+            rr.LineStrips2D.from_fields(
                 colors=[(*IV_COLOUR, 110)],
                 labels=["IV perceived"],
-                radii=0.12,
+                radii=[BODY_RADIUS_M],
                 draw_order=9.0,
             ),
+            static=True,
+            strict=True,
+        )
+        rec.send_columns(
+            "road/iv_perceived",
+            indexes=[rr.TimeColumn(TIMELINE, duration=perceived[:, 0])],
+            columns=rr.LineStrips2D.columns(strips=vehicle_segments(perceived[:, 1:])),
             strict=True,
         )
     distance = np.hypot(*(ev[:, :2] - iv[:, :2]).T)
@@ -207,32 +246,18 @@ def _log_motion(rec, result: EpisodeResult, trace: Trace, index: list, dt) -> No
     )
 
 
-def _log_decisions(rec, trace: Trace, dt: float) -> None:
-    if not trace.decisions:
-        return
-    times = np.array([t for t, _ in trace.decisions])
-    index = [
-        rr.TimeColumn(TIMELINE, duration=times),
-        rr.TimeColumn(STEP_TIMELINE, sequence=np.rint(times / dt).astype(np.int64)),
-    ]
-    decisions = [d for _, d in trace.decisions]
-    rec.send_columns(
-        "decision/ev_action",
-        indexes=index,
-        columns=rr.Scalars.columns(scalars=[float(d.ev_action) for d in decisions]),
-        strict=True,
-    )
-    # Tensors do not batch in rerun-sdk: one BarChart per decision (not per step).
+def _log_decisions(rec, trace: Trace) -> None:
+    """P(s00..s11) and the EV's marginal as one bar chart per decision (tensors
+    do not batch in rerun-sdk); methods without a game model have none."""
     for t, decision in trace.decisions:
         if decision.joint is None:
             continue
         joint = np.asarray(decision.joint, dtype=float)
+        bars = np.concatenate([joint.reshape(4), joint.sum(axis=1)])
         rec.set_time(TIMELINE, duration=t)
-        rec.set_time(STEP_TIMELINE, sequence=round(t / dt))
-        rec.log("decision/joint", rr.BarChart(joint.reshape(4)), strict=True)
         rec.log(
-            "decision/ev_marginal",
-            rr.BarChart(joint.sum(axis=1), abscissa=MARGINAL_ABSCISSA),
+            "decision/probabilities",
+            rr.BarChart(bars, abscissa=PROBABILITY_ABSCISSA),
             strict=True,
         )
     rec.reset_time()
@@ -273,21 +298,18 @@ def _iv_text(result: EpisodeResult, game) -> str:
     )
 
 
-RRD_MODES = ("all", "failures", "none")
-
-
 @dataclass(frozen=True)
 class EpisodeRecorder:
-    """Picklable recorder factory for the runner: one `.rrd` per episode.
+    """Picklable recorder factory for the runner's workers: each recorded
+    episode's recording as bytes (with its layout if `blueprint`).
 
     `mode` is "all" or "failures" (every episode that did not succeed);
-    forced-action (calibration) episodes are not recorded.
+    forced-action (calibration) episodes and error rows are not recorded.
     """
 
-    root: str
-    run: str
     config: RunConfig
     mode: str = "all"
+    blueprint: bool = False
 
     def __post_init__(self) -> None:
         if self.mode not in RRD_MODES[:2]:
@@ -298,11 +320,12 @@ class EpisodeRecorder:
     def __call__(self):
         return self.record
 
-    def record(self, row: EpisodeResult, trace: Trace) -> None:
+    def record(self, row: EpisodeResult, trace: Trace) -> bytes | None:
         if row.iv_policy == "forced" or row.error:
-            return
+            return None
         if self.mode == "failures" and row.outcome == "success":
-            return
-        path = episode_rrd_path(self.root, self.run, row)
+            return None
         params = get_method(row.method).params()
-        record_episode(path, row, trace, self.config, row.scenario, params)
+        return episode_recording(
+            row, trace, self.config, params, blueprint=self.blueprint
+        )

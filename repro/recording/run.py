@@ -11,7 +11,14 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from ..config import RunConfig
-from .streams import NAMESPACE, flatten, is_number, open_stream, write_recording
+from .streams import (
+    NAMESPACE,
+    encode,
+    flatten,
+    is_number,
+    open_stream,
+    write_recording,
+)
 
 
 def record_run(
@@ -88,4 +95,4 @@ def record_run(
         ),
         collapse_panels=True,
     )
-    return write_recording(Path(path), rec, write, bp)
+    return write_recording(Path(path), encode(rec, write, bp))

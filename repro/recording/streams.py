@@ -1,4 +1,5 @@
-"""What every recording shares: ids, timelines, one stream per file, atomic writes."""
+"""What every recording shares: ids, the timeline, one stream per recording,
+encoding to bytes in memory and atomic writes."""
 
 from __future__ import annotations
 
@@ -14,7 +15,6 @@ from .. import files
 APPLICATION_ID = "qgame-driving"
 NAMESPACE = uuid.UUID("5b0c6d0e-3f57-4d0a-9d55-0f4f1c2a7e11")  # of recording ids
 TIMELINE = "sim_time"
-STEP_TIMELINE = "step"
 
 
 class RecordingError(OSError):
@@ -27,20 +27,25 @@ def open_stream(rid: str) -> rr.RecordingStream:
     return rec
 
 
-def write_recording(path: Path, rec: rr.RecordingStream, write, blueprint) -> Path:
-    """Stream `write()`'s data into `path` atomically (`repro.files`)."""
+def encode(rec: rr.RecordingStream, write, blueprint=None) -> bytes:
+    """`write()`'s data as a complete `.rrd` stream in memory (rerun-sdk's
+    binary stream), with `blueprint` as its default layout if given."""
+    stream = rec.binary_stream()
+    if blueprint is not None:
+        rec.send_blueprint(blueprint, make_active=False, make_default=True)
+    write()
+    data = stream.read()
+    rec.disconnect()
+    return data
 
-    def stream(tmp: Path) -> None:
-        with rec:
-            rec.save(tmp, default_blueprint=blueprint)
-            write()
 
+def write_recording(path: Path, data: bytes) -> Path:
+    """Write `.rrd` bytes to `path` atomically (`repro.files`)."""
     try:
-        return files.write_atomic(path, stream)
-    except (OSError, RuntimeError) as error:  # the file sink raises RuntimeError
-        reason = getattr(error, "strerror", None) or str(error).splitlines()[0]
+        return files.write_bytes(path, data)
+    except OSError as error:
         raise RecordingError(
-            f"cannot write recording {str(path)!r}: {reason}"
+            f"cannot write recording {str(path)!r}: {error.strerror or error}"
         ) from None
 
 

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..config import ConfigError, resolve_protocol
+from ..recording_options import RRD_LAYOUTS, RRD_MODES
 from ..runner import RunError
 
 FULL_EPISODES = 1000  # per cell: 95 % Wilson half-width <= 3.1 points at any rate
@@ -15,7 +16,6 @@ QUICK_EPISODES = 50
 QUICK_CALIBRATION_EPISODES = 20
 ROBUST_FULL = 400  # per cell and uncertainty preset (robustness section)
 ROBUST_QUICK = 20
-RRD_MODES = ("all", "failures", "none")
 
 
 class ReproduceError(RunError):
@@ -34,6 +34,7 @@ class Settings:
     results_dir: str = "results"
     rrd_dir: str = "rrd_out"
     rrd: str = "all"
+    rrd_layout: str = "cell"
     workers: int | None = None
     sweeps_dir: str = "sweeps_out"
     protocol: str | None = None  # preset of the main grid (None: the paper's)
@@ -69,6 +70,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         choices=RRD_MODES,
         default="all",
         help="which episodes get an .rrd (default: all)",
+    )
+    parser.add_argument(
+        "--rrd-layout",
+        choices=RRD_LAYOUTS,
+        default="cell",
+        help="one .rrd per cell holding its episodes, or one per episode "
+        "(default: cell)",
     )
     parser.add_argument("--config", default=None, help="TOML run config")
     parser.add_argument(
@@ -132,6 +140,7 @@ def settings_from_args(args: argparse.Namespace) -> Settings:
         results_dir=args.results_dir,
         rrd_dir=args.rrd_dir,
         rrd=args.rrd,
+        rrd_layout=args.rrd_layout,
         workers=args.workers,
         sweeps_dir=args.sweeps_dir,
         protocol=args.protocol,

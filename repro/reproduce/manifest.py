@@ -53,7 +53,7 @@ def _cpu_model() -> str:
 
 
 def _manifest(settings, config, started, tasks, summary, run_rrd) -> dict:
-    rrd_files = list((settings.rrd_root / settings.run).rglob("*.rrd"))
+    rrd_files = sorted((settings.rrd_root / settings.run).glob("*/*/*.rrd"))
     found = identity.versions(REPORT_PACKAGES)
     ended = time.time()
     return {
@@ -75,11 +75,22 @@ def _manifest(settings, config, started, tasks, summary, run_rrd) -> dict:
         "episode_errors": sum(r.errors for r in summary),
         "rrd": {
             "mode": settings.rrd,
+            "layout": settings.rrd_layout,
             "run_rrd": run_rrd,
             "files": len(rrd_files),
+            "recordings": _recordings(rrd_files),
             "bytes": sum(f.stat().st_size for f in rrd_files),
         },
     }
+
+
+def _recordings(paths) -> int:
+    """How many episode recordings the files hold (read from their footers)."""
+    if not paths:
+        return 0
+    from ..recording import recording_ids
+
+    return sum(len(recording_ids(path)) for path in paths)
 
 
 def _iso(seconds: float) -> str:

@@ -40,14 +40,14 @@ def write_report(
         f"<p>{settings.episodes} episodes per cell, root seed {settings.seed}; "
         f"calibration {settings.calibration_episodes} episodes per joint action.</p>",
         "<h2>Results table (the paper's Table III)</h2>",
-        _html_table([r for r in rows if r.section != "beyond"]),
+        _html_table([r for r in rows if r.section != "beyond"], settings),
     ]
     beyond = [r for r in rows if r.section == "beyond"]
     if beyond:
         parts += [
             "<h2>Beyond the paper</h2><p>Scenarios the paper has no rows for "
             "(ours only).</p>",
-            _html_table(beyond),
+            _html_table(beyond, settings),
         ]
     parts.append(
         "<h2>Claims</h2><table><tr><th>id</th><th>claim</th><th>status</th>"
@@ -107,11 +107,22 @@ def _inline_png(path: Path) -> str:
     return f"<img alt='{html.escape(path.stem)}' src='data:image/png;base64,{data}'>"
 
 
-def _html_table(rows: list[ResultRow]) -> str:
+def show_command(settings: Settings, row: ResultRow, outcome: str) -> str:
+    """The command that opens a cell's episodes with `outcome` in the viewer."""
+    return (
+        f"python -m repro show {settings.out} --scenario {row.scenario} "
+        f"--method '{row.method}' --iv-policy {row.iv_policy} --outcome {outcome}"
+    )
+
+
+def _html_table(rows: list[ResultRow], settings: Settings) -> str:
+    recorded = settings.rrd != "none"
     head = (
         "<table><tr><th>scenario</th><th>method</th><th>source</th><th>n</th>"
         "<th>CR ours [95% CI]</th><th>CR paper</th><th>SR ours [95% CI]</th>"
-        "<th>SR paper</th><th>HD ours m</th><th>HD paper m</th></tr>"
+        "<th>SR paper</th><th>HD ours m</th><th>HD paper m</th>"
+        + ("<th>open its collisions</th>" if recorded else "")
+        + "</tr>"
     )
     body = []
     for r in rows:
@@ -121,6 +132,9 @@ def _html_table(rows: list[ResultRow]) -> str:
             cells.append(f"{fmt(getattr(r, q))} [{fmt(low)}, {fmt(high)}]")
             mark = " class='flag'" if r.outside(q) else ""
             cells.append(f"<span{mark}>{fmt(r.paper_value(q))}</span>")
+        if recorded:
+            command = html.escape(show_command(settings, r, "collision"))
+            cells.append(f"<code>{command}</code>" if r.collisions else "none")
         body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
     note = "<p>Red: the paper's value lies outside our 95 % interval.</p>"
     return head + "".join(body) + "</table>" + note

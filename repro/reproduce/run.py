@@ -1,10 +1,11 @@
 """The reproduction, end to end: grid, runner, table, figures, claims, report.
 
 Steps: build the grid (`cells`), run it with the runner (progress with ETA,
-resumable, one `.rrd` per episode) beside the forced-action calibration of
-every registered scenario, then write under `results/<run>/` the results
-table, the figures, the claims, a self-contained HTML report and a manifest,
-and under `rrd_out/<run>/` a run-level `.rrd` beside the episodes'.
+resumable, one recording per episode, by default one `.rrd` per cell) beside
+the forced-action calibration of every registered scenario, then write under
+`results/<run>/` the results table, the figures, the claims, a self-contained
+HTML report and a manifest, and under `rrd_out/<run>/` a run-level `.rrd`
+beside the episodes'.
 """
 
 from __future__ import annotations
@@ -56,6 +57,12 @@ def run(settings: Settings, *, progress: bool | None = None) -> dict:
     with rundir.RunDir(
         out, identity, resume=True, option="--run", grow_hint="another --run"
     ) as directory:
+        directory.note(
+            rrd=settings.rrd,
+            rrd_dir=str(settings.rrd_root.resolve()),
+            rrd_layout=settings.rrd_layout,
+            rrd_run=settings.run,
+        )
         manifest = _reproduce(
             settings, config, cells, tasks, directory, started, load_start, progress
         )
@@ -75,13 +82,13 @@ def _reproduce(
         f"workers, rrd={settings.rrd}",
         flush=True,
     )
-    recorder = None
+    store = recorder = None
     if settings.rrd != "none":
-        from ..recording import EpisodeRecorder
+        from ..recording import RecordingStore
 
-        recorder = EpisodeRecorder(
-            str(settings.rrd_root), settings.run, config, settings.rrd
-        )
+        root, layout = str(settings.rrd_root), settings.rrd_layout
+        store = RecordingStore(root, settings.run, layout)
+        recorder = store.recorder(config, settings.rrd)
     summary = run_tasks(
         tasks,
         config,
@@ -90,6 +97,7 @@ def _reproduce(
         resume=True,
         progress=progress,
         recorder_factory=recorder,
+        recordings=store,
         on_stats=directory.add,
     )
     calibration = calibration_matrix([r for r in summary if r.iv_policy == "forced"])
@@ -188,8 +196,8 @@ def main(args: argparse.Namespace) -> int:
     print(f"episodes: {out / 'episodes' / 'episodes.parquet'}")
     rrd = manifest["rrd"]
     print(
-        f"rrd:      {settings.rrd_root / settings.run}/ ({rrd['files']} files, "
-        f"{rrd['bytes'] / 1e6:.0f} MB)"
+        f"rrd:      {settings.rrd_root / settings.run}/ ({rrd['recordings']} episodes "
+        f"in {rrd['files']} files, {rrd['bytes'] / 1e6:.0f} MB)"
     )
     print(
         f"wall time {manifest['wall_time_s']:.0f} s for {manifest['episodes']} "

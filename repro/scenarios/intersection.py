@@ -63,7 +63,7 @@ class Intersection(Scenario):
     name = "intersection"
     Config = IntersectionConfig
     game = qgame.games.INTERSECTION
-    view_bounds_m = ((-45.0, 30.0), (-25.0, 50.0))
+    view_bounds_m = ((-30.0, 30.0), (-22.0, 32.0))  # the crossing and its approaches
 
     @classmethod
     def make_network(cls):

@@ -59,7 +59,7 @@ class Merging(Scenario):
     name = "merging"
     Config = MergingConfig
     game = qgame.MERGING
-    view_bounds_m = ((130.0, 390.0), (-8.0, 24.0))
+    view_bounds_m = ((150.0, 315.0), (-6.0, 18.0))  # the ramp, the merge, the obstacle
     RAMP = ("b", "c", 2)
     MAIN = ("b", "c", 1)
 

@@ -55,7 +55,7 @@ class Roundabout(Scenario):
     name = "roundabout"
     Config = RoundaboutConfig
     game = qgame.ROUNDABOUT
-    view_bounds_m = ((-55.0, 55.0), (-45.0, 70.0))
+    view_bounds_m = ((-32.0, 32.0), (-12.0, 48.0))  # the entry and the ring
     ENTRY = ("ses", "se", 0)  # the approach lane that ends at the ring
     CONFLICT = ("se", "ex", 1)  # the ring lane the EV enters; it starts at the conflict
     RING = (

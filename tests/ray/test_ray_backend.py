@@ -26,7 +26,7 @@ def ray_instance():
 @pytest.fixture(scope="module")
 def reference():
     """The episodes of TASKS, run in this process."""
-    return table.sort_rows(table.to_table(run_chunk(CONFIG, TASKS)))
+    return table.sort_rows(table.to_table([f.row for f in run_chunk(CONFIG, TASKS)]))
 
 
 def _episodes(path):
@@ -77,7 +77,7 @@ def _dying_recorder_factory(episode: int, marker=None):
 def test_a_worker_that_dies_once_is_retried(tmp_path, ray_instance, reference):
     factory = _dying_recorder_factory(2, tmp_path / "died")
     rows = [
-        r for chunk in ray_backend.execute(TASKS, CONFIG, 2, factory) for r in chunk
+        f.row for chunk in ray_backend.execute(TASKS, CONFIG, 2, factory) for f in chunk
     ]
     assert (tmp_path / "died").exists()
     assert table.sort_rows(table.to_table(rows)).equals(reference)
@@ -113,7 +113,7 @@ def test_an_episode_that_keeps_killing_its_worker_is_an_error_row(
 ):
     factory = _dying_recorder_factory(2)
     rows = [
-        r for chunk in ray_backend.execute(TASKS, CONFIG, 2, factory) for r in chunk
+        f.row for chunk in ray_backend.execute(TASKS, CONFIG, 2, factory) for f in chunk
     ]
     got = table.sort_rows(table.to_table(rows)).to_pylist()
     expected = reference.to_pylist()

@@ -17,11 +17,18 @@ METHODS = tuple(game_models())
 
 @dataclass
 class Recorded:
-    """One simulated episode, its trace and the path of its recording."""
+    """One simulated episode, its trace and the file that holds its recording."""
 
     result: EpisodeResult
     trace: Trace
     path: Path
+
+    @property
+    def recording_id(self) -> str:
+        return recording.recording_id(self.result)
+
+    def read(self) -> dict[tuple[str, bool], dict[str, list]]:
+        return read_rrd(self.path, self.recording_id)
 
 
 def simulate(config, scenario, method, iv_policy, seed, episode=0):
@@ -34,22 +41,43 @@ def simulate(config, scenario, method, iv_policy, seed, episode=0):
 
 
 def record(root: Path, config, scenario, method, iv_policy, seed, episode=0):
-    """Simulate and record one episode under `root` in the runner's layout."""
+    """Simulate and record one episode into its own file (the `episode` layout)."""
     result, trace = simulate(config, scenario, method, iv_policy, seed, episode)
     path = recording.record_episode(
         recording.episode_rrd_path(root, "test", result),
         result,
         trace,
         config,
-        scenario,
         get_method(method).params(),
     )
     return Recorded(result, trace, path)
 
 
-def read_rrd(path: Path) -> dict[tuple[str, bool], dict[str, list]]:
-    """Every chunk's columns as Python lists, by (entity path, is static)."""
-    store = RrdReader(path).stream().collect()
+def record_cells(root: Path, config, cases, run="test") -> list[Recorded]:
+    """Simulate `cases` (scenario, method, IV policy, seed, episode) and record
+    them the runner's way: worker bytes, written by the driver's store into one
+    file per cell."""
+    store = recording.RecordingStore(str(root), run)
+    recorder = store.recorder(config, "all")
+    done = []
+    for scenario, method, iv_policy, seed, episode in cases:
+        result, trace = simulate(config, scenario, method, iv_policy, seed, episode)
+        store.add([(result, recorder.record(result, trace))])
+        done.append(Recorded(result, trace, store.path(result)))
+    store.finish()
+    return done
+
+
+def read_rrd(path: Path, recording_id: str | None = None):
+    """Every chunk's columns as Python lists, by (entity path, is static), of
+    the recording `recording_id` (or the file's only one)."""
+    reader = RrdReader(path)
+    entries = reader.recordings()
+    if recording_id is None:
+        (entry,) = entries
+    else:
+        (entry,) = [e for e in entries if e.recording_id == recording_id]
+    store = reader.stream(store=entry).collect()
     out: dict[tuple[str, bool], dict[str, list]] = {}
     for chunk in store.stream():
         batch = chunk.to_record_batch()
@@ -66,7 +94,8 @@ def config() -> RunConfig:
 
 @pytest.fixture(scope="session")
 def recorded(tmp_path_factory, config) -> list[Recorded]:
-    """Every scenario under every game method (and two IV policies)."""
+    """Every scenario under every game method (and two IV policies), three
+    episodes in one cell, recorded into cell files."""
     root = tmp_path_factory.mktemp("rrd_out")
     cases = [
         (scenario, method, "uniform", 11 + i)
@@ -74,4 +103,6 @@ def recorded(tmp_path_factory, config) -> list[Recorded]:
         for i, method in enumerate(METHODS)
     ]
     cases += [("merging", "cg-ms", "reactive", 5), ("roundabout", "qg-g4", "mixed", 6)]
-    return [record(root, config, *case, episode=i) for i, case in enumerate(cases)]
+    cases += [("merging", "qg-g4", "uniform", seed) for seed in (7, 8)]
+    cases = [(*case, episode) for episode, case in enumerate(cases)]
+    return record_cells(root, config, cases)

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import read_rrd, record
+from conftest import read_rrd, record, record_cells
 from highway_env.road.lane import LineType
 
 from repro import recording
@@ -27,7 +27,10 @@ def _same(a, b) -> bool:
 
 def test_properties_hold_the_episode_row_and_parameters(recorded):
     for case in recorded:
-        data = read_rrd(case.path)
+        data = case.read()
+        name = data[("/__properties", True)]["RecordingInfo:name"][0][0]
+        assert name == recording.recording_name(case.result)
+        assert f"episode {case.result.episode}" in name
         props = data[("/__properties/episode", True)]
         row = json.loads(props["row"][0][0])
         expected = _row(case.result)
@@ -42,22 +45,29 @@ def test_properties_hold_the_episode_row_and_parameters(recorded):
 
 def test_first_decision_probabilities_and_action_equal_the_row(recorded):
     for case in recorded:
-        data = read_rrd(case.path)
+        data = case.read()
         r = case.result
-        joint = data[("/decision/joint", False)]["BarChart:values"][0][0]
-        assert joint["shape"] == [4]
-        assert joint["buffer"] == pytest.approx([r.p00, r.p01, r.p10, r.p11])
-        marginal = data[("/decision/ev_marginal", False)]["BarChart:values"][0][0]
-        assert marginal["buffer"] == pytest.approx([r.p00 + r.p01, r.p10 + r.p11])
-        action = data[("/decision/ev_action", False)]
-        assert action["Scalars:scalars"][0] == [float(r.ev_action)]
+        bars = data[("/decision/probabilities", False)]
+        first = bars["BarChart:values"][0][0]
+        assert first["shape"] == [6]
+        assert first["buffer"] == pytest.approx(
+            [r.p00, r.p01, r.p10, r.p11, r.p00 + r.p01, r.p10 + r.p11]
+        )
         first_t = case.trace.decisions[0][0]
-        assert action["sim_time"][0].total_seconds() == pytest.approx(first_t)
+        assert bars["sim_time"][0].total_seconds() == pytest.approx(first_t)
+        events = data[("/events", False)]
+        decisions = [
+            (t.total_seconds(), text[0])
+            for t, text in zip(events["sim_time"], events["TextLog:text"], strict=True)
+            if text[0].startswith("decision: EV action")
+        ]
+        assert decisions[0][0] == pytest.approx(first_t)
+        assert decisions[0][1].startswith(f"decision: EV action {r.ev_action} (")
 
 
 def test_outcome_and_events_are_in_the_text_log(recorded):
     for case in recorded:
-        events = read_rrd(case.path)[("/events", False)]
+        events = case.read()[("/events", False)]
         texts = [t[0] for t in events["TextLog:text"]]
         levels = [v[0] for v in events["TextLog:level"]]
         level = {"collision": "ERROR", "success": "INFO", "failure": "WARN"}
@@ -70,24 +80,27 @@ def test_outcome_and_events_are_in_the_text_log(recorded):
         assert f"headway {case.result.headway_m:.1f} m" in texts[-1]
 
 
-def test_vehicle_boxes_follow_the_simulated_positions(recorded):
+def test_vehicle_bodies_follow_the_simulated_positions(recorded):
     for case in recorded:
-        data = read_rrd(case.path)
+        data = case.read()
         arrays = case.trace.arrays()
         vehicles = data[("/road/vehicles", False)]
         times = np.array([t.total_seconds() for t in vehicles["sim_time"]])
         np.testing.assert_allclose(times, arrays["time_s"], atol=1e-9)
-        boxes = np.array(vehicles["LineStrips2D:strips"])  # (n, 2, 5, 2)
-        assert boxes.shape == (len(times), 2, 5, 2)
-        np.testing.assert_array_equal(boxes[:, :, 0], boxes[:, :, 4])  # closed
-        centres = boxes[:, :, :4].mean(axis=2)
+        bodies = np.array(vehicles["LineStrips2D:strips"])  # (n, 2 vehicles, 2, 2)
+        assert bodies.shape == (len(times), 2, 2, 2)
+        centres = bodies.mean(axis=2)
         np.testing.assert_allclose(centres[:, 0], arrays["ev"][:, :2], atol=1e-3)
         np.testing.assert_allclose(centres[:, 1], arrays["iv"][:, :2], atol=1e-3)
-        front = boxes[:, 0, 0] + boxes[:, 0, 1] - 2 * centres[:, 0]
-        heading = np.arctan2(front[:, 1], front[:, 0])
-        np.testing.assert_allclose(
-            np.angle(np.exp(1j * (heading - arrays["ev"][:, 2]))), 0.0, atol=1e-3
-        )
+        for k, name in enumerate(("ev", "iv")):
+            axis = bodies[:, k, 1] - bodies[:, k, 0]
+            np.testing.assert_allclose(
+                np.hypot(*axis.T), recording.episode.BODY_M, atol=1e-3
+            )
+            heading = np.arctan2(axis[:, 1], axis[:, 0])
+            np.testing.assert_allclose(
+                np.angle(np.exp(1j * (heading - arrays[name][:, 2]))), 0.0, atol=1e-3
+            )
         static = data[("/road/vehicles", True)]
         assert static["LineStrips2D:labels"][0] == ["EV", "IV"]
         assert len(set(static["LineStrips2D:colors"][0])) == 2
@@ -95,7 +108,7 @@ def test_vehicle_boxes_follow_the_simulated_positions(recorded):
 
 def test_series_hold_speeds_accelerations_and_distance(recorded):
     for case in recorded:
-        data = read_rrd(case.path)
+        data = case.read()
         arrays = case.trace.arrays()
         series = np.array(data[("/series/kinematics", False)]["Scalars:scalars"])
         ev, iv = arrays["ev"], arrays["iv"]
@@ -112,10 +125,10 @@ def test_receding_protocol_logs_one_distribution_per_decision(tmp_path):
     case = record(tmp_path, config, "roundabout", "cg-epd", "uniform", 3)
     data = read_rrd(case.path)
     assert case.result.n_decisions > 1
-    bars = data[("/decision/joint", False)]
+    bars = data[("/decision/probabilities", False)]
     assert len(bars["BarChart:values"]) == case.result.n_decisions
     expected = [d.joint.reshape(4) for _, d in case.trace.decisions]
-    got = [b[0]["buffer"] for b in bars["BarChart:values"]]
+    got = [b[0]["buffer"][:4] for b in bars["BarChart:values"]]
     np.testing.assert_allclose(got, expected)
 
 
@@ -159,7 +172,7 @@ def test_plain_trace_records_too(tmp_path, config):
     trace = Trace()
     result = run_episode(config, "roundabout", "qg-u1-1", "uniform", 4, trace=trace)
     path = recording.record_episode(
-        tmp_path / "plain.rrd", result, trace, config, "roundabout", {"gamma": 0.0}
+        tmp_path / "plain.rrd", result, trace, config, {"gamma": 0.0}
     )
     assert read_rrd(path)[("/events", False)]["TextLog:text"][-1][0].startswith(
         "outcome"
@@ -170,11 +183,29 @@ def test_the_perceived_iv_is_drawn_beside_the_true_one_under_noise(tmp_path):
     from repro.config import load_config
 
     config = load_config(protocol="noisy-perception")
-    case = record(tmp_path, config, "merging", "mobil", "uniform", 4)
+    (case,) = record_cells(tmp_path, config, [("merging", "mobil", "uniform", 4, 0)])
     assert len(case.trace.perceived) == case.result.n_decisions > 1
-    data = read_rrd(case.path)
-    strips = data[("/road/iv_perceived", False)]["LineStrips2D:strips"]
+    strips = case.read()[("/road/iv_perceived", False)]["LineStrips2D:strips"]
     assert len(strips) == case.result.n_decisions
+    centres = np.array(strips).reshape(-1, 2, 2).mean(axis=1)  # one body a row
+    np.testing.assert_allclose(
+        centres, np.array(case.trace.perceived)[:, 1:3], atol=1e-3
+    )
     exact = record(tmp_path, RunConfig(), "merging", "mobil", "uniform", 4)
     assert exact.trace.perceived == []
     assert ("/road/iv_perceived", False) not in read_rrd(exact.path)
+
+
+def test_the_road_view_is_framed_on_the_interaction(recorded):
+    """Where the EV and IV come closest lies inside the view, and the view is
+    small enough for 5 m vehicles to be seen (at most 180 m across)."""
+    from repro.scenarios import SCENARIO_CLASSES
+
+    for case in recorded:
+        (x0, x1), (y0, y1) = SCENARIO_CLASSES[case.result.scenario].view_bounds_m
+        assert x1 - x0 <= 180 and y1 - y0 <= 180
+        arrays = case.trace.arrays()
+        ev, iv = arrays["ev"][:, :2], arrays["iv"][:, :2]
+        k = np.argmin(np.hypot(*(ev - iv).T))
+        x, y = (ev[k] + iv[k]) / 2
+        assert x0 <= x <= x1 and y0 <= y <= y1, (case.result.scenario, x, y)

@@ -34,38 +34,59 @@ def _data(path: Path) -> str:
     )
 
 
-def test_episode_path_follows_the_runner_layout(recorded):
+def test_paths_follow_the_two_layouts(recorded):
     r = recorded[0].result
-    path = recording.episode_rrd_path("rrd_out", "run1", r)
-    assert path == Path(
+    assert recording.episode_rrd_path("rrd_out", "run1", r) == Path(
         "rrd_out",
         "run1",
         r.scenario,
         r.method,
         f"ep{r.episode:05d}_{r.iv_policy}_seed{r.seed}.rrd",
     )
-    assert recorded[0].path.parts[-3:] == path.parts[-3:]
+    cell = Path("rrd_out", "run1", r.scenario, r.method, f"{r.iv_policy}.rrd")
+    assert recording.cell_rrd_path("rrd_out", "run1", r) == cell
+    assert recorded[0].path.parts[-3:] == cell.parts[-3:]
+
+
+def _cells(recorded) -> dict[Path, set[str]]:
+    cells: dict[Path, set[str]] = {}
+    for case in recorded:
+        cells.setdefault(case.path, set()).add(case.recording_id)
+    return cells
 
 
 def test_rrd_verify_passes_for_every_scenario_and_every_method(recorded):
     covered = {(c.result.scenario, c.result.method) for c in recorded}
     assert covered == {(s, m) for s in SCENARIO_CLASSES for m in METHODS}
-    done = _rerun("rrd", "verify", *(c.path for c in recorded))
+    done = _rerun("rrd", "verify", *_cells(recorded))
     assert done.returncode == 0, done.stderr
 
 
-def test_each_recording_has_its_recording_id_and_a_blueprint(recorded):
+def test_a_cell_file_holds_its_episodes_as_recordings_and_one_blueprint(recorded):
     from rerun.chunk import RrdReader
 
-    ids = set()
-    for case in recorded:
-        reader = RrdReader(case.path)
-        (store,) = reader.recordings()
-        assert store.recording_id == recording.recording_id(case.result)
-        assert store.application_id == recording.APPLICATION_ID
+    cells = _cells(recorded)
+    assert max(len(ids) for ids in cells.values()) == 3  # merging, qg-g4, uniform
+    for path, ids in cells.items():
+        reader = RrdReader(path)
+        assert {e.recording_id for e in reader.recordings()} == ids
+        assert {e.application_id for e in reader.recordings()} == {
+            recording.APPLICATION_ID
+        }
         assert len(reader.blueprints()) == 1
-        ids.add(store.recording_id)
-    assert len(ids) == len(recorded)
+    assert len({c.recording_id for c in recorded}) == len(recorded)
+    assert not any(p.name == ".spool" for path in cells for p in path.parents)
+    assert not (recorded[0].path.parents[2] / ".spool").exists()
+
+
+def test_an_episode_file_holds_one_recording_and_its_blueprint(tmp_path, config):
+    from rerun.chunk import RrdReader
+
+    case = record(tmp_path, config, "roundabout", "qg-u1-1", "mixed", 3, 2)
+    reader = RrdReader(case.path)
+    assert [e.recording_id for e in reader.recordings()] == [case.recording_id]
+    assert len(reader.blueprints()) == 1
+    assert _rerun("rrd", "verify", case.path).returncode == 0
 
 
 def test_same_episode_recorded_twice_gives_the_same_data(tmp_path, config):
@@ -82,13 +103,13 @@ def test_unwritable_directory_is_a_one_line_error_and_keeps_files(tmp_path, conf
     result, trace = simulate(config, "roundabout", "cg-ms", "uniform", 1)
     params = get_method("cg-ms").params()
     kept = recording.record_episode(
-        tmp_path / "ok" / "a.rrd", result, trace, config, "roundabout", params
+        tmp_path / "ok" / "a.rrd", result, trace, config, params
     )
     before = kept.read_bytes()
     (tmp_path / "afile").write_text("not a directory")
     target = tmp_path / "afile" / "sub" / "b.rrd"
     with pytest.raises(recording.RecordingError) as info:
-        recording.record_episode(target, result, trace, config, "roundabout", params)
+        recording.record_episode(target, result, trace, config, params)
     assert isinstance(info.value, OSError)
     message = str(info.value)
     assert "\n" not in message and str(target) in message
@@ -99,13 +120,11 @@ def test_unwritable_directory_is_a_one_line_error_and_keeps_files(tmp_path, conf
 def test_full_disk_is_an_error_and_leaves_the_previous_file(tmp_path, config, request):
     result, trace = simulate(config, "merging", "qg-u1-2", "uniform", 2)
     params = get_method("qg-u1-2").params()
-    path = recording.record_episode(
-        tmp_path / "ep.rrd", result, trace, config, "merging", params
-    )
+    path = recording.record_episode(tmp_path / "ep.rrd", result, trace, config, params)
     before = path.read_bytes()
     request.getfixturevalue("full_disk")
     with pytest.raises(recording.RecordingError, match="ep.rrd"):
-        recording.record_episode(path, result, trace, config, "merging", params)
+        recording.record_episode(path, result, trace, config, params)
     assert path.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["ep.rrd"]
 

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import pyarrow.parquet as pq
 import pytest
@@ -86,6 +87,8 @@ def test_rerun_without_resume_keeps_results(tmp_path, capsys):
 
 
 def test_rrd_failures_records_only_episodes_that_did_not_succeed(tmp_path):
+    from repro.recording import recording_id, recording_ids
+
     out, rrd = tmp_path / "demo", tmp_path / "rrd"
     code = main(["run", "--scenario", "merging", "--method", "qg-u1-1",
                  "--episodes", "6", "--workers", "1", "--out", str(out),
@@ -93,13 +96,25 @@ def test_rrd_failures_records_only_episodes_that_did_not_succeed(tmp_path):
     assert code == 0
     rows = pq.read_table(out / "episodes.parquet").to_pylist()
     expected = {
-        f"ep{r['episode']:05d}_uniform_seed{r['seed']}.rrd"
-        for r in rows
-        if r["outcome"] != "success"
+        recording_id(SimpleNamespace(**r)) for r in rows if r["outcome"] != "success"
     }
-    written = {p.name for p in (rrd / "demo" / "merging" / "qg-u1-1").glob("*.rrd")}
-    assert written == expected and 0 < len(written) < 6
+    cell = rrd / "demo" / "merging" / "qg-u1-1" / "uniform.rrd"
+    assert recording_ids(cell) == expected and 0 < len(expected) < 6
+    assert sorted(p.name for p in cell.parent.iterdir()) == ["uniform.rrd"]
     assert (rrd / "demo" / "run.rrd").stat().st_size > 0
+
+
+def test_rrd_layout_episode_writes_one_file_per_episode(tmp_path):
+    out, rrd = tmp_path / "demo", tmp_path / "rrd"
+    code = main(["run", "--scenario", "roundabout", "--method", "cg-epd",
+                 "--episodes", "3", "--workers", "1", "--out", str(out),
+                 "--rrd-dir", str(rrd), "--rrd-layout", "episode"])  # fmt: skip
+    assert code == 0
+    rows = pq.read_table(out / "episodes.parquet").to_pylist()
+    expected = {f"ep{r['episode']:05d}_uniform_seed{r['seed']}.rrd" for r in rows}
+    written = {p.name for p in (rrd / "demo" / "roundabout" / "cg-epd").iterdir()}
+    assert written == expected
+    assert not (rrd / "demo" / ".spool").exists()
 
 
 def test_run_takes_a_parameterised_game_method(tmp_path):

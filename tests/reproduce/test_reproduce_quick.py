@@ -13,6 +13,7 @@ from html.parser import HTMLParser
 from pathlib import Path
 
 import matplotlib.image
+import pyarrow.parquet as pq
 import pytest
 from rerun.chunk import RrdReader
 
@@ -177,13 +178,17 @@ def test_manifest_has_what_a_rerun_needs(quick):
     assert manifest["timings"]["qg-g4_decision_us"] > 0
 
 
-def test_one_rrd_per_method_episode_and_a_run_rrd(quick):
-    _, _, rrd = quick
+def test_one_rrd_per_cell_with_its_episodes_and_a_run_rrd(quick):
+    _, out, rrd = quick
     files = [p for p in rrd.rglob("*.rrd") if p.name != "run.rrd"]
-    assert len(files) == len(all_cells()) * EPISODES
-    for path in (rrd / "run.rrd", files[0]):
-        store = RrdReader(path).stream().collect()
-        assert sum(1 for _ in store.stream()) > 0
+    assert len(files) == len(all_cells())
+    assert {len(RrdReader(p).recordings()) for p in files} == {EPISODES}
+    store = RrdReader(rrd / "run.rrd").stream().collect()
+    assert sum(1 for _ in store.stream()) > 0
+    manifest = json.loads((out / "manifest.json").read_text())
+    entry = manifest["invocations"][0]["reproduce"]["rrd"]
+    assert entry["recordings"] == len(all_cells()) * EPISODES
+    assert entry["files"] == len(files) and entry["layout"] == "cell"
 
 
 def test_rerun_resumes_and_reproduces_the_table(quick, capsys):
@@ -216,3 +221,44 @@ def test_robustness_covers_every_method_under_each_preset(quick):
     text = (out / "robustness.md").read_text()
     assert all(f"## Preset `{p}`" in text for p in PRESETS)
     assert "one-sided Fisher exact" in text
+
+
+def test_show_opens_the_episodes_of_a_reproduction_cell(quick):
+    tmp, out, _ = quick
+    target = tmp / "cell.rrd"
+    args = ["show", str(out), "--scenario", "merging", "--method", "qg-g4",
+            "--iv-policy", "uniform", "--save", str(target)]  # fmt: skip
+    assert cli.main(args) == 0
+    assert len(RrdReader(target).recordings()) == EPISODES
+
+
+def test_the_report_gives_each_cell_the_command_that_opens_its_collisions(quick):
+    import html
+    import re
+    import shlex
+
+    tmp, out, _ = quick
+    page = (out / "report.html").read_text()
+    assert "<th>open its collisions</th>" in page
+    commands = [
+        html.unescape(c)
+        for c in re.findall(r"<code>(python -m repro show [^<]+)</code>", page)
+    ]
+    assert commands, "some cell of the quick run has a collision"
+    argv = shlex.split(commands[0])[3:]
+    target = tmp / "collisions.rrd"
+    assert cli.main([*argv, "--save", str(target)]) == 0
+    options = dict(zip(argv[1::2], argv[2::2], strict=True))
+    episodes = pq.read_table(out / "episodes" / "episodes.parquet").to_pylist()
+    collided = [
+        r
+        for r in episodes
+        if (r["scenario"], r["method"], r["iv_policy"], r["outcome"])
+        == (
+            options["--scenario"],
+            options["--method"],
+            options["--iv-policy"],
+            "collision",
+        )
+    ]
+    assert len(RrdReader(target).recordings()) == len(collided) > 0
