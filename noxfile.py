@@ -1,17 +1,26 @@
 """Sessions for tests, lint and benchmarks (``nox -l`` lists them).
 
-CI (``.ci/run``) runs ``nox -s lint tests tests-core tests-qiskit tests-ray``:
-the core suite without Ray and qiskit, qgame on numpy alone, and the qiskit
-and Ray tests each in an environment of their own.
+CI (``.ci/run``) runs
+``nox -s lint tests tests-core tests-qiskit tests-ray tests-cluster``: the core
+suite without Ray and qiskit, qgame on numpy alone, the qiskit and Ray tests
+each in an environment of their own, and a run on a two-node Ray cluster
+started on this machine.
 """
 
 import nox
 
 nox.options.default_venv_backend = "venv"
-nox.options.sessions = ["lint", "tests", "tests-core", "tests-qiskit", "tests-ray"]
+nox.options.sessions = [
+    "lint",
+    "tests",
+    "tests-core",
+    "tests-qiskit",
+    "tests-ray",
+    "tests-cluster",
+]
 
 PYPROJECT = nox.project.load_toml("pyproject.toml")
-OWN_SESSIONS = ["--ignore=tests/qiskit", "--ignore=tests/ray"]
+OWN_SESSIONS = ["--ignore=tests/qiskit", "--ignore=tests/ray", "--ignore=tests/cluster"]
 QGAME_ALONE = """
 import sys
 import qgame, qgame.analysis, qgame.circuit, qgame.cli, qgame.games, qgame.models
@@ -55,6 +64,15 @@ def tests_ray(session: nox.Session) -> None:
     """Run the Ray backend's tests (a small local Ray instance)."""
     session.install("-e", ".[sim,ray]", *_groups("test-core"))
     session.run("pytest", "tests/ray", *session.posargs)
+
+
+@nox.session(name="tests-cluster")
+def tests_cluster(session: nox.Session) -> None:
+    """Run a small grid on a two-node Ray cluster started on this machine (two
+    ``ray start`` nodes, stopped at the end): the local pool's table, every
+    recording at the driver."""
+    session.install("-e", ".[sim,ray,rerun]", *_groups("test-core"))
+    session.run("pytest", "tests/cluster", *session.posargs)
 
 
 @nox.session
