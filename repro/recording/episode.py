@@ -70,10 +70,11 @@ def recording_id(result) -> str:
 
 
 def recording_name(result) -> str:
-    """What the viewer's source list shows: the episode's cell and index."""
+    """What the viewer's source list shows: the episode's index (first, so that
+    a narrow list still tells a cell's episodes apart, and in order) and cell."""
     return (
-        f"{result.scenario} · {result.method} · {result.iv_policy} · "
-        f"episode {result.episode}"
+        f"ep{result.episode:05d} · {result.scenario} · {result.method} · "
+        f"{result.iv_policy}"
     )
 
 

@@ -30,7 +30,7 @@ def test_properties_hold_the_episode_row_and_parameters(recorded):
         data = case.read()
         name = data[("/__properties", True)]["RecordingInfo:name"][0][0]
         assert name == recording.recording_name(case.result)
-        assert f"episode {case.result.episode}" in name
+        assert name.startswith(f"ep{case.result.episode:05d} · {case.result.scenario}")
         props = data[("/__properties/episode", True)]
         row = json.loads(props["row"][0][0])
         expected = _row(case.result)

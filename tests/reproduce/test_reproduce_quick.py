@@ -248,7 +248,7 @@ def test_the_report_gives_each_cell_the_command_that_opens_its_collisions(quick)
     argv = shlex.split(commands[0])[3:]
     target = tmp / "collisions.rrd"
     assert cli.main([*argv, "--save", str(target)]) == 0
-    options = dict(zip(argv[1::2], argv[2::2], strict=True))
+    options = dict(zip(argv[2::2], argv[3::2], strict=True))  # after show RUN_DIR
     episodes = pq.read_table(out / "episodes" / "episodes.parquet").to_pylist()
     collided = [
         r
