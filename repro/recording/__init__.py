@@ -15,15 +15,14 @@ per method. Every file is written atomically. Layout and entity paths:
 from .episode import (
     RRD_MODES,
     EpisodeRecorder,
-    episode_blueprint,
     episode_recording,
     episode_rrd_path,
     record_episode,
     recording_id,
     recording_name,
-    vehicle_segments,
 )
-from .road import OBSTACLE_COLOUR, box_outlines, road_lines
+from .layout import STYLES, episode_blueprint
+from .road import BODY_M, box_outlines, road_lines, vehicle_segments
 from .run import record_run
 from .store import RecordingStore, cell_rrd_path, recording_ids
 from .streams import APPLICATION_ID, NAMESPACE, RecordingError
@@ -31,7 +30,8 @@ from .streams import APPLICATION_ID, NAMESPACE, RecordingError
 __all__ = [
     "APPLICATION_ID",
     "NAMESPACE",
-    "OBSTACLE_COLOUR",
+    "BODY_M",
+    "STYLES",
     "RRD_MODES",
     "EpisodeRecorder",
     "RecordingError",

@@ -15,36 +15,16 @@ from pathlib import Path
 
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
-from highway_env.vehicle.kinematics import Vehicle
 
 from ..config import RunConfig
 from ..episode import EpisodeResult, Trace
 from ..methods import get_method
 from ..recording_options import RRD_MODES
-from ..scenarios import SCENARIO_CLASSES, Scenario, get_scenario
-from .road import log_road
+from ..scenarios import Scenario, get_scenario
+from .layout import episode_blueprint
+from .road import log_road, vehicle_segments
 from .streams import NAMESPACE, TIMELINE, encode, open_stream, plain, write_recording
 
-EV_COLOUR = (235, 110, 40)
-IV_COLOUR = (60, 140, 235)
-SERIES_NAMES = (
-    "EV speed (m/s)",
-    "IV speed (m/s)",
-    "EV acceleration (m/s²)",
-    "IV acceleration (m/s²)",
-    "EV-IV distance (m)",
-)
-SERIES_COLOURS = (
-    EV_COLOUR,
-    IV_COLOUR,
-    (250, 180, 120),
-    (150, 200, 250),
-    (230, 230, 230),
-)
-PROBABILITY_ABSCISSA = (0.0, 1.0, 2.0, 3.0, 5.0, 6.0)  # s00..s11, then the marginal
-BODY_M = Vehicle.LENGTH - Vehicle.WIDTH  # a vehicle is a capsule: this segment,
-BODY_RADIUS_M = Vehicle.WIDTH / 2  # drawn with this radius, is 5 m x 2 m
 TRAJECTORY_EVERY = 3  # the static trajectories keep every third step
 LEVELS = {
     "INFO": rr.TextLogLevel.INFO,
@@ -128,36 +108,6 @@ def record_episode(
     return write_recording(Path(path), data)
 
 
-def episode_blueprint(scenario_name: str) -> rrb.Blueprint:
-    """The layout: the road framed on the interaction area on top; below it the
-    decision bars, the time series and the event log."""
-    x_range, y_range = SCENARIO_CLASSES[scenario_name].view_bounds_m
-    return rrb.Blueprint(
-        rrb.Vertical(
-            rrb.Spatial2DView(
-                origin="road",
-                name="road",
-                visual_bounds=rrb.VisualBounds2D(x_range=x_range, y_range=y_range),
-            ),
-            rrb.Horizontal(
-                rrb.BarChartView(origin="decision", name="P(s00..s11) | EV marginal"),
-                rrb.TimeSeriesView(origin="series", name="kinematics"),
-                rrb.TextLogView(origin="events", name="events"),
-            ),
-            row_shares=[3, 2],
-        ),
-        rrb.SelectionPanel(state="collapsed"),  # the road gets the full width
-        rrb.TimePanel(state="collapsed"),  # the play controls and the cursor
-    )
-
-
-def vehicle_segments(states: np.ndarray) -> np.ndarray:
-    """Each vehicle's body axis (n, 2, 2) at rows [x, y, heading, ...]: drawn
-    with radius `BODY_RADIUS_M` it covers the 5 m x 2 m vehicle."""
-    half = 0.5 * BODY_M * np.stack([np.cos(states[:, 2]), np.sin(states[:, 2])], 1)
-    return np.stack([states[:, :2] - half, states[:, :2] + half], axis=1)
-
-
 def _log_properties(rec, result, config, method_params) -> None:
     """One property: a one-line summary, the row and the parameters as JSON."""
     params = {
@@ -181,23 +131,7 @@ def _log_motion(rec, trace: Trace, index: list) -> None:
     ev, iv = arrays["ev"], arrays["iv"]
     rec.log(
         "road/trajectories",
-        rr.LineStrips2D(
-            [ev[::TRAJECTORY_EVERY, :2], iv[::TRAJECTORY_EVERY, :2]],
-            colors=[(*EV_COLOUR, 120), (*IV_COLOUR, 120)],
-            radii=0.08,
-            draw_order=2.0,
-        ),
-        static=True,
-        strict=True,
-    )
-    rec.log(
-        "road/vehicles",
-        rr.LineStrips2D.from_fields(
-            colors=[EV_COLOUR, IV_COLOUR],
-            labels=["EV", "IV"],
-            radii=[BODY_RADIUS_M],
-            draw_order=10.0,
-        ),
+        rr.LineStrips2D([ev[::TRAJECTORY_EVERY, :2], iv[::TRAJECTORY_EVERY, :2]]),
         static=True,
         strict=True,
     )
@@ -212,17 +146,6 @@ def _log_motion(rec, trace: Trace, index: list) -> None:
     )
     if trace.perceived:  # the IV as the EV perceived it at each decision
         perceived = np.array(trace.perceived)
-        rec.log(
-            "road/iv_perceived",
-            rr.LineStrips2D.from_fields(
-                colors=[(*IV_COLOUR, 110)],
-                labels=["IV perceived"],
-                radii=[BODY_RADIUS_M],
-                draw_order=9.0,
-            ),
-            static=True,
-            strict=True,
-        )
         rec.send_columns(
             "road/iv_perceived",
             indexes=[rr.TimeColumn(TIMELINE, duration=perceived[:, 0])],
@@ -231,17 +154,11 @@ def _log_motion(rec, trace: Trace, index: list) -> None:
         )
     distance = np.hypot(*(ev[:, :2] - iv[:, :2]).T)
     series = np.stack([ev[:, 3], iv[:, 3], ev[:, 4], iv[:, 4], distance], axis=1)
-    rec.log(
-        "series/kinematics",
-        rr.SeriesLines(colors=SERIES_COLOURS, names=SERIES_NAMES),
-        static=True,
-        strict=True,
-    )
     rec.send_columns(
         "series/kinematics",
         indexes=index,
         columns=rr.Scalars.columns(scalars=series.reshape(-1)).partition(
-            np.full(len(series), len(SERIES_NAMES))
+            np.full(len(series), series.shape[1])
         ),
         strict=True,
     )
@@ -256,11 +173,7 @@ def _log_decisions(rec, trace: Trace) -> None:
         joint = np.asarray(decision.joint, dtype=float)
         bars = np.concatenate([joint.reshape(4), joint.sum(axis=1)])
         rec.set_time(TIMELINE, duration=t)
-        rec.log(
-            "decision/probabilities",
-            rr.BarChart(bars, abscissa=PROBABILITY_ABSCISSA),
-            strict=True,
-        )
+        rec.log("decision/probabilities", rr.BarChart(bars), strict=True)
     rec.reset_time()
 
 

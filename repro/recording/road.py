@@ -1,5 +1,5 @@
-"""The road a recording draws: lane lines from the scenario's highway-env network
-and its fixed obstacles, converted once per scenario."""
+"""The shapes a recording draws: lane lines from the scenario's highway-env
+network and its fixed obstacles (converted once per scenario), and vehicles."""
 
 from __future__ import annotations
 
@@ -19,6 +19,8 @@ OBSTACLE_COLOUR = (220, 40, 40)
 SAMPLE_M = 2.0  # spacing of the points drawn along curved lanes
 STRIPE_M = 3.0  # dash length of striped lane lines
 GAP_M = 4.33  # gap between dashes (highway-env's rendering)
+BODY_M = Vehicle.LENGTH - Vehicle.WIDTH  # a vehicle is a capsule: this segment,
+BODY_RADIUS_M = Vehicle.WIDTH / 2  # drawn with this radius, is 5 m x 2 m
 
 
 def road_lines(scenario: Scenario) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -46,6 +48,13 @@ def _polyline(lane, side: float, s0: float, s1: float) -> np.ndarray:
     )
 
 
+def vehicle_segments(states: np.ndarray) -> np.ndarray:
+    """Each vehicle's body axis (n, 2, 2) at rows [x, y, heading, ...]: drawn
+    with radius `BODY_RADIUS_M` it covers the 5 m x 2 m vehicle."""
+    half = 0.5 * BODY_M * np.stack([np.cos(states[:, 2]), np.sin(states[:, 2])], 1)
+    return np.stack([states[:, :2] - half, states[:, :2] + half], axis=1)
+
+
 def box_outlines(states: np.ndarray) -> np.ndarray:
     """Closed outlines (n, 5, 2) of vehicle boxes at rows [x, y, heading, ...]."""
     half = 0.5 * np.array([Vehicle.LENGTH, Vehicle.WIDTH])
@@ -57,24 +66,21 @@ def box_outlines(states: np.ndarray) -> np.ndarray:
 
 
 @functools.cache
-def road_archetype(scenario_name: str) -> rr.LineStrips2D:
-    """The road's lines and obstacle outline, converted once per scenario."""
+def road_strips(scenario_name: str) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The road's lane lines and its obstacles' outlines, converted once per
+    scenario."""
     scenario = get_scenario(scenario_name, RunConfig())
     solid, dashes = road_lines(scenario)
-    strips = solid + dashes
-    colours = [LINE_COLOUR] * len(strips)
-    radii = [0.15] * len(solid) + [0.1] * len(dashes)
-    for x, y in scenario.obstacle_positions():
-        strips.append(box_outlines(np.array([[x, y, 0.0]]))[0])
-        colours.append(OBSTACLE_COLOUR)
-        radii.append(0.3)
-    return rr.LineStrips2D(strips, colors=colours, radii=radii, draw_order=1.0)
+    obstacles = [
+        box_outlines(np.array([[x, y, 0.0]]))[0]
+        for x, y in scenario.obstacle_positions()
+    ]
+    return solid + dashes, obstacles
 
 
 def log_road(rec, scenario_name: str) -> None:
-    rec.log(
-        "road/lines",
-        road_archetype(scenario_name),
-        static=True,
-        strict=True,
-    )
+    """The road as static strips; how they look is the blueprint's (`STYLES`)."""
+    lines, obstacles = road_strips(scenario_name)
+    rec.log("road/lines", rr.LineStrips2D(lines), static=True, strict=True)
+    if obstacles:
+        rec.log("road/obstacles", rr.LineStrips2D(obstacles), static=True, strict=True)

@@ -38,8 +38,9 @@ from .. import files
 from ..config import RunConfig
 from ..episode import EpisodeResult
 from ..recording_options import RRD_LAYOUTS
-from .episode import EpisodeRecorder, episode_blueprint, episode_rrd_path
+from .episode import EpisodeRecorder, episode_rrd_path
 from .episode import recording_id as episode_recording_id
+from .layout import episode_blueprint
 from .streams import APPLICATION_ID, RecordingError, write_recording
 
 SPOOL = ".spool"

@@ -106,3 +106,20 @@ def recorded(tmp_path_factory, config) -> list[Recorded]:
     cases += [("merging", "qg-g4", "uniform", seed) for seed in (7, 8)]
     cases = [(*case, episode) for episode, case in enumerate(cases)]
     return record_cells(root, config, cases)
+
+
+def blueprint_overrides(path: Path) -> dict[str, dict[str, list]]:
+    """The style overrides of the file's blueprint, by overridden entity path."""
+    reader = RrdReader(path)
+    (blueprint,) = reader.blueprints()
+    out: dict[str, dict[str, list]] = {}
+    for chunk in reader.stream(store=blueprint).collect().stream():
+        head, found, tail = chunk.entity_path.partition("/ViewContents/overrides")
+        if not found or "/visualizers/" not in tail:
+            continue
+        entity = "/" + tail.strip("/").split("/visualizers/")[0]
+        batch = chunk.to_record_batch()
+        for name, column in zip(batch.schema.names, batch.columns, strict=True):
+            if ":" in name and not name.startswith(("rerun.", "Visualizer")):
+                out.setdefault(entity, {})[name] = column.to_pylist()[0]
+    return out

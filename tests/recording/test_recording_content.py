@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import read_rrd, record, record_cells
+from conftest import blueprint_overrides, read_rrd, record, record_cells
 from highway_env.road.lane import LineType
 
 from repro import recording
@@ -94,16 +94,24 @@ def test_vehicle_bodies_follow_the_simulated_positions(recorded):
         np.testing.assert_allclose(centres[:, 1], arrays["iv"][:, :2], atol=1e-3)
         for k, name in enumerate(("ev", "iv")):
             axis = bodies[:, k, 1] - bodies[:, k, 0]
-            np.testing.assert_allclose(
-                np.hypot(*axis.T), recording.episode.BODY_M, atol=1e-3
-            )
+            np.testing.assert_allclose(np.hypot(*axis.T), recording.BODY_M, atol=1e-3)
             heading = np.arctan2(axis[:, 1], axis[:, 0])
             np.testing.assert_allclose(
                 np.angle(np.exp(1j * (heading - arrays[name][:, 2]))), 0.0, atol=1e-3
             )
-        static = data[("/road/vehicles", True)]
-        assert static["LineStrips2D:labels"][0] == ["EV", "IV"]
-        assert len(set(static["LineStrips2D:colors"][0])) == 2
+        assert ("/road/vehicles", True) not in data  # how they look: the blueprint's
+
+
+def test_the_blueprint_labels_and_colours_what_the_recordings_hold(recorded):
+    from repro.recording.layout import SERIES_NAMES
+
+    for path in {case.path for case in recorded}:
+        styles = blueprint_overrides(path)
+        vehicles = styles["/road/vehicles"]
+        assert vehicles["LineStrips2D:labels"] == ["EV", "IV"]
+        assert len(set(vehicles["LineStrips2D:colors"])) == 2
+        assert styles["/series/kinematics"]["SeriesLines:names"] == list(SERIES_NAMES)
+        assert set(styles) == {*recording.STYLES, "/series/kinematics"}
 
 
 def test_series_hold_speeds_accelerations_and_distance(recorded):
@@ -152,10 +160,21 @@ def test_road_lines_follow_the_lane_line_types(scenario):
 
 
 def test_merging_road_draws_the_obstacle(tmp_path, config):
+    from repro.recording.road import OBSTACLE_COLOUR
+
     case = record(tmp_path, config, "merging", "qg-g4", "uniform", 2)
-    colours = read_rrd(case.path)[("/road/lines", True)]["LineStrips2D:colors"][0]
-    red = recording.OBSTACLE_COLOUR
-    assert colours.count((red[0] << 24) | (red[1] << 16) | (red[2] << 8) | 255) == 1
+    (outline,) = read_rrd(case.path)[("/road/obstacles", True)]["LineStrips2D:strips"][
+        0
+    ]
+    (x, y) = get_scenario("merging", RunConfig()).obstacle_positions()[0]
+    np.testing.assert_allclose(np.mean(outline[:4], axis=0), (x, y), atol=1e-3)
+    red = OBSTACLE_COLOUR
+    colour = (red[0] << 24) | (red[1] << 16) | (red[2] << 8) | 255
+    assert blueprint_overrides(case.path)["/road/obstacles"]["LineStrips2D:colors"] == [
+        colour
+    ]
+    other = record(tmp_path, config, "roundabout", "qg-g4", "uniform", 2)
+    assert ("/road/obstacles", True) not in read_rrd(other.path)
 
 
 def test_lane_change_start_is_an_event(recorded):
