@@ -5,8 +5,9 @@ sizes are printed at the end of the module. A round simulates the same default
 episodes (qg-g4, uniform IV, episodes 0-19 of root seed 0) of one scenario,
 without recording and with the worker's recording (the episode's `.rrd` bytes,
 `EpisodeRecorder`), side by side; the driver's side (spooling the bytes and
-merging them into the cell file, `RecordingStore`) is timed on the same
-episodes. Nothing here asserts a timing.
+merging them into the cell file, `RecordingStore`) is timed on a cell of
+`CELL_EPISODES` episodes, whose file gives the bytes per episode. Nothing here
+asserts a timing.
 """
 
 import itertools
@@ -22,6 +23,7 @@ from repro.episode import Trace, run_episode
 CONFIG = RunConfig()
 METHOD, IV_POLICY = "qg-g4", "uniform"
 EPISODES = range(20)
+CELL_EPISODES = range(200)  # the blueprint, once per file, is spread over them
 SCENARIOS = ("merging", "roundabout")
 FULL_REPRODUCTION = 18_000  # recorded episodes of a full `python -m repro reproduce`
 MEDIANS: dict[str, float] = {}
@@ -34,11 +36,13 @@ def _summary() -> list[str]:
     for s in SCENARIOS:
         alone, worker = MEDIANS.get(f"{s}_alone"), MEDIANS.get(f"{s}_recorded")
         if alone and worker:
-            driver = MEDIANS.get(f"{s}_driver", 0.0)
+            traced = MEDIANS.get(f"{s}_traced", alone)
+            driver = MEDIANS.get(f"{s}_driver", 0.0) * n / len(CELL_EPISODES)
             lines.append(
-                f"  {s}: episode {alone / n * 1e3:.1f} ms; with its recording "
-                f"{worker / n * 1e3:.1f} ms ({worker / alone - 1:+.1%}); driver "
-                f"{driver / n * 1e3:.1f} ms; worker + driver "
+                f"  {s}: episode {alone / n * 1e3:.1f} ms; with its trace "
+                f"{traced / n * 1e3:.1f} ms ({traced / alone - 1:+.1%}); with its "
+                f"recording {worker / n * 1e3:.1f} ms ({worker / alone - 1:+.1%}); "
+                f"driver {driver / n * 1e3:.1f} ms; worker + driver "
                 f"{(worker + driver) / alone - 1:+.1%}"
             )
         if s in SIZES:
@@ -56,9 +60,9 @@ def report(print_summary):
     print_summary(_summary)
 
 
-def _simulate(scenario, recorder=None):
+def _simulate(scenario, recorder=None, episodes=EPISODES):
     out = []
-    for episode in EPISODES:
+    for episode in episodes:
         trace = Trace() if recorder else None
         seed = episode_seed(0, episode)
         row = run_episode(
@@ -71,29 +75,36 @@ def _simulate(scenario, recorder=None):
 def _store(root, scenario, recorded):
     shutil.rmtree(root / "run", ignore_errors=True)
     store = recording.RecordingStore(str(root), "run")
-    for start in range(0, len(recorded), 10):  # two runner chunks
-        store.add(recorded[start : start + 10])
+    for start in range(0, len(recorded), 20):  # the runner's chunks
+        store.add(recorded[start : start + 20])
     (cell,) = store.finish()
     return cell
 
 
+RECORDERS = {
+    "alone": None,
+    "traced": lambda row, trace: None,  # the trace the recording is made from
+    "recorded": recording.EpisodeRecorder(CONFIG).record,
+}
+
+
 @pytest.mark.parametrize(
-    "scenario, recorded", list(itertools.product(SCENARIOS, (False, True)))
+    "scenario, variant", list(itertools.product(SCENARIOS, RECORDERS))
 )
-def test_episode_with_and_without_its_recording(benchmark, scenario, recorded):
+def test_episode_with_and_without_its_recording(benchmark, scenario, variant):
     benchmark.group = scenario
-    recorder = recording.EpisodeRecorder(CONFIG).record if recorded else None
+    recorder = RECORDERS[variant]
     benchmark.pedantic(_simulate, args=(scenario, recorder), rounds=5, warmup_rounds=1)
-    key = "recorded" if recorded else "alone"
-    MEDIANS[f"{scenario}_{key}"] = benchmark.stats.stats.median
+    MEDIANS[f"{scenario}_{variant}"] = benchmark.stats.stats.median
 
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
 def test_driver_writes_a_cell(benchmark, tmp_path, scenario):
     benchmark.group = scenario
-    recorded = _simulate(scenario, recording.EpisodeRecorder(CONFIG).record)
+    recorder = recording.EpisodeRecorder(CONFIG).record
+    recorded = _simulate(scenario, recorder, CELL_EPISODES)
     cell = benchmark.pedantic(
-        _store, args=(tmp_path, scenario, recorded), rounds=5, warmup_rounds=1
+        _store, args=(tmp_path, scenario, recorded), rounds=3, warmup_rounds=1
     )
     MEDIANS[f"{scenario}_driver"] = benchmark.stats.stats.median
     SIZES[scenario] = cell.stat().st_size / len(recorded)
