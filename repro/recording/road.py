@@ -66,21 +66,25 @@ def box_outlines(states: np.ndarray) -> np.ndarray:
 
 
 @functools.cache
-def road_strips(scenario_name: str) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """The road's lane lines and its obstacles' outlines, converted once per
-    scenario."""
+def road_archetypes(
+    scenario_name: str,
+) -> tuple[rr.LineStrips2D, rr.LineStrips2D | None]:
+    """The road's lane lines and its obstacles' outlines (None if it has none),
+    converted once per scenario."""
     scenario = get_scenario(scenario_name, RunConfig())
     solid, dashes = road_lines(scenario)
     obstacles = [
         box_outlines(np.array([[x, y, 0.0]]))[0]
         for x, y in scenario.obstacle_positions()
     ]
-    return solid + dashes, obstacles
+    return rr.LineStrips2D(solid + dashes), (
+        rr.LineStrips2D(obstacles) if obstacles else None
+    )
 
 
 def log_road(rec, scenario_name: str) -> None:
     """The road as static strips; how they look is the blueprint's (`STYLES`)."""
-    lines, obstacles = road_strips(scenario_name)
-    rec.log("road/lines", rr.LineStrips2D(lines), static=True, strict=True)
-    if obstacles:
-        rec.log("road/obstacles", rr.LineStrips2D(obstacles), static=True, strict=True)
+    lines, obstacles = road_archetypes(scenario_name)
+    rec.log("road/lines", lines, static=True, strict=True)
+    if obstacles is not None:
+        rec.log("road/obstacles", obstacles, static=True, strict=True)
