@@ -9,10 +9,14 @@ controller (`ControlledVehicle.steering_control`), car following is its IDM
 
 from __future__ import annotations
 
+import math
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from highway_env.road.road import LaneIndex
+import numpy as np
+from highway_env.road.lane import CircularLane, SineLane, StraightLane
+from highway_env.road.road import LaneIndex, RoadNetwork
 from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import RoadObject
@@ -21,6 +25,79 @@ from highway_env.vehicle.objects import RoadObject
 def _clip(value: float, bound: float) -> float:
     """`value` limited to [-bound, bound] (a scalar: cheaper than numpy.clip)."""
     return max(-bound, min(bound, float(value)))
+
+
+BOX_MARGIN_M = 0.5  # a lane's bounding box: its sampled centre line, widened by this
+SAMPLE_STEP_M = 0.5  # spacing of those samples along the lane
+TIE_MARGIN_M = 1e-3  # a lane is skipped only if its bound beats the best by this
+_REACHABLE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def closest_lane(network: RoadNetwork, current: LaneIndex, position, heading):
+    """The lane `Vehicle.on_state_update` would pick among the reachable ones.
+
+    The candidates are the lanes of the current road and of the roads after it,
+    in that order; the result is the first minimum of `distance_with_heading`.
+    A lane whose lower bound exceeds the best distance found (plus a margin far
+    above rounding) cannot be that minimum and is not evaluated: for straight,
+    sine and circular lanes, |r| + the distance beyond the ends is at least the
+    Euclidean distance to the centre line (divided by 1 + |amplitude *
+    pulsation| for a sine lane), hence at least the distance to its box.
+    """
+    candidates = _reachable(network, current)
+    x, y = position.tolist()
+    distances = {
+        current: network.get_lane(current).distance_with_heading(position, heading)
+    }
+    best = distances[current]
+    for index, lane, box in candidates:
+        if index in distances:
+            continue
+        if box is not None:
+            x0, y0, x1, y1, factor = box
+            dx, dy = max(x0 - x, x - x1, 0.0), max(y0 - y, y - y1, 0.0)
+            if math.hypot(dx, dy) / factor > best + TIE_MARGIN_M:
+                continue
+        distance = distances[index] = lane.distance_with_heading(position, heading)
+        if distance < best:
+            best = distance
+    return min(
+        (index for index, _, _ in candidates if index in distances),
+        key=distances.__getitem__,
+    )
+
+
+def _reachable(network: RoadNetwork, current: LaneIndex) -> tuple:
+    """(index, lane, box) of every lane of the current road and the next ones."""
+    table = _REACHABLE.setdefault(network, {})
+    if current not in table:
+        _from, _to, _ = current
+        graph = network.graph
+        indexes = [(_from, _to, i) for i in range(len(graph[_from][_to]))]
+        for after, lanes in graph.get(_to, {}).items():
+            indexes += [(_to, after, i) for i in range(len(lanes))]
+        lanes = [network.get_lane(index) for index in indexes]
+        table[current] = tuple(
+            (index, lane, _box(lane))
+            for index, lane in zip(indexes, lanes, strict=True)
+        )
+    return table[current]
+
+
+def _box(lane) -> tuple[float, ...] | None:
+    """(x0, y0, x1, y1, factor) bounding the lane's centre line; None: no bound."""
+    if type(lane) not in (StraightLane, SineLane, CircularLane):
+        return None
+    if not (math.isfinite(lane.length) and lane.length > 0.0):
+        return None
+    n = 2 + math.ceil(lane.length / SAMPLE_STEP_M)
+    points = np.array([lane.position(s, 0.0) for s in np.linspace(0, lane.length, n)])
+    low = points.min(axis=0) - BOX_MARGIN_M
+    high = points.max(axis=0) + BOX_MARGIN_M
+    factor = 1.0
+    if type(lane) is SineLane:
+        factor += abs(lane.amplitude * lane.pulsation)
+    return (*low.tolist(), *high.tolist(), factor)
 
 
 class ActorVehicle(IDMVehicle):
@@ -61,19 +138,12 @@ class ActorVehicle(IDMVehicle):
 
         highway-env scans every lane of the network each step; an actor can only
         be on its current road, a side lane of it, or a road that follows it, so
-        the same closest-lane rule (`distance_with_heading`) runs over those.
+        the same closest-lane rule (`distance_with_heading`, first minimum in
+        that order) runs over those (`closest_lane`).
         """
-        _from, _to, _ = self.lane_index
-        graph = self.road.network.graph
-        candidates = [(_from, _to, i) for i in range(len(graph[_from][_to]))]
-        for after, lanes in graph.get(_to, {}).items():
-            candidates += [(_to, after, i) for i in range(len(lanes))]
         network = self.road.network
-        self.lane_index = min(
-            candidates,
-            key=lambda index: network.get_lane(index).distance_with_heading(
-                self.position, self.heading
-            ),
+        self.lane_index = closest_lane(
+            network, self.lane_index, self.position, self.heading
         )
         self.lane = network.get_lane(self.lane_index)
 
