@@ -27,6 +27,46 @@ def _clip(value: float, bound: float) -> float:
     return max(-bound, min(bound, float(value)))
 
 
+COORDINATES_MEMO_SIZE = 64  # positions remembered per lane before it starts afresh
+_FLOAT64 = np.dtype(np.float64)
+
+
+def memoise_coordinates(network: RoadNetwork) -> RoadNetwork:
+    """Give each lane a memo of `local_coordinates` for the positions it was asked.
+
+    Within a step, the same lane is asked for the same vehicle position several
+    times (the lane search, `follow_road`, `steering_control`, the neighbour
+    search, the off-road check); the answer is a pure function of the lane and
+    the position's exact bits, so a repeated question gets the first answer.
+    """
+    for roads in network.graph.values():
+        for lanes in roads.values():
+            for lane in lanes:
+                lane.local_coordinates = _memoised(lane.local_coordinates)
+    return network
+
+
+def _memoised(local_coordinates):
+    memo: dict[bytes, tuple] = {}
+
+    def coordinates(position):
+        if (
+            type(position) is not np.ndarray
+            or position.dtype is not _FLOAT64
+            or position.shape != (2,)
+        ):
+            return local_coordinates(position)
+        key = position.tobytes()
+        found = memo.get(key)
+        if found is None:
+            if len(memo) >= COORDINATES_MEMO_SIZE:
+                memo.clear()
+            found = memo[key] = local_coordinates(position)
+        return found
+
+    return coordinates
+
+
 BOX_MARGIN_M = 0.5  # a lane's bounding box: its sampled centre line, widened by this
 SAMPLE_STEP_M = 0.5  # spacing of those samples along the lane
 TIE_MARGIN_M = 1e-3  # a lane is skipped only if its bound beats the best by this

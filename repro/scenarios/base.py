@@ -26,7 +26,7 @@ import qgame
 from .. import paper
 from ..paper import PaperRow
 from ..schema import Range
-from ..vehicles import ActorVehicle, Hold, ReactTo
+from ..vehicles import ActorVehicle, Hold, ReactTo, memoise_coordinates
 
 TAU_SPEED_S = 1.0 / ControlledVehicle.KP_A  # time constant of highway-env's speed loop
 LENGTH_M = ControlledVehicle.LENGTH
@@ -163,7 +163,7 @@ class Scenario(ABC):
 
 @functools.cache
 def _network(cls: type[Scenario]) -> RoadNetwork:
-    return cls.make_network()
+    return memoise_coordinates(cls.make_network())
 
 
 def travel_m(v0_mps: float, target_mps: float, t_s: float) -> float:
