@@ -187,6 +187,17 @@ class ActorVehicle(IDMVehicle):
         )
         self.lane = network.get_lane(self.lane_index)
 
+    def handle_collisions(self, other: RoadObject, dt: float = 0) -> None:
+        """highway-env's collision check, skipped when its own first test is sure
+        to find the two apart: it compares the centres' distance with the two
+        half-diagonals plus this step's travel, and that distance is at least
+        the larger coordinate difference."""
+        reach = (self.diagonal + other.diagonal) / 2 + self.speed * dt
+        (x, y), (u, v) = self.position.tolist(), other.position.tolist()
+        if abs(u - x) > reach or abs(v - y) > reach:
+            return
+        super().handle_collisions(other, dt)
+
     def front_in_lane(self) -> RoadObject | None:
         """The vehicle or obstacle ahead in the current lane (highway-env's lookup)."""
         return self.road.neighbour_vehicles(self, self.lane_index)[0]

@@ -1,10 +1,14 @@
-"""Behaviours on highway-env's vehicles: hold, yield until clear, never reverse."""
+"""Behaviours on highway-env's vehicles: hold, yield until clear, never reverse;
+the collision pre-check agrees with highway-env's own."""
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 from highway_env.road.road import Road, RoadNetwork
-from highway_env.vehicle.objects import Landmark
+from highway_env.vehicle.behavior import IDMVehicle
+from highway_env.vehicle.objects import Landmark, Obstacle
 
 from repro.vehicles import ActorVehicle, Hold, YieldTo
 
@@ -57,3 +61,28 @@ def test_an_actor_never_reverses():
     _run(road, 3.0)
     assert vehicle.speed >= 0.0
     assert vehicle.position[0] >= 10.0
+
+
+def test_the_collision_precheck_never_changes_highway_envs_verdict():
+    rng = np.random.default_rng(5)
+    road = _road()
+    touched = 0
+    for _ in range(3000):
+        a = _actor(road, 100.0, rng.uniform(0.0, 30.0))
+        a.position = np.array([100.0, 0.0]) + rng.normal(0.0, 3.0, 2)
+        a.heading = rng.uniform(-np.pi, np.pi)
+        if rng.random() < 0.5:
+            b = _actor(road, 100.0, rng.uniform(0.0, 30.0))
+            b.heading = rng.uniform(-np.pi, np.pi)
+        else:
+            b = Obstacle(road, np.array([100.0, 0.0]))
+        b.position = np.array([100.0, 0.0]) + rng.normal(0.0, 3.0, 2)
+        ours, theirs = copy.deepcopy((a, b)), copy.deepcopy((a, b))
+        ours[0].handle_collisions(ours[1], DT)
+        IDMVehicle.handle_collisions(theirs[0], theirs[1], DT)
+        for x, y in zip(ours, theirs, strict=True):
+            assert (x.crashed, x.hit) == (y.crashed, y.hit)
+            assert np.asarray(x.impact).tobytes() == np.asarray(y.impact).tobytes()
+        touched += ours[0].crashed
+        road.vehicles.clear()
+    assert 100 < touched < 2900
