@@ -86,21 +86,23 @@ def closest_lane(network: RoadNetwork, current: LaneIndex, position, heading):
     """
     candidates = _reachable(network, current)
     x, y = position.tolist()
-    distances = {
-        current: network.get_lane(current).distance_with_heading(position, heading)
-    }
-    best = distances[current]
+    best = network.get_lane(current).distance_with_heading(position, heading)
+    distances = {current: best}
     for index, lane, box in candidates:
-        if index in distances:
+        if index == current:
             continue
         if box is not None:
             x0, y0, x1, y1, factor = box
-            dx, dy = max(x0 - x, x - x1, 0.0), max(y0 - y, y - y1, 0.0)
-            if math.hypot(dx, dy) / factor > best + TIE_MARGIN_M:
+            dx = x0 - x if x < x0 else (x - x1 if x > x1 else 0.0)
+            dy = y0 - y if y < y0 else (y - y1 if y > y1 else 0.0)
+            reach = (best + TIE_MARGIN_M) * factor
+            if dx > reach or dy > reach or dx * dx + dy * dy > reach * reach:
                 continue
         distance = distances[index] = lane.distance_with_heading(position, heading)
         if distance < best:
             best = distance
+    if len(distances) == 1:
+        return current
     return min(
         (index for index, _, _ in candidates if index in distances),
         key=distances.__getitem__,
