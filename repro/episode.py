@@ -185,10 +185,9 @@ def run_episode(
         actuator.step(scene, t)
         scene.road.act()
         scene.road.step(dt)
-        if first is not None:
-            distances.append(
-                float(np.linalg.norm(scene.ev.position - scene.iv.position))
-            )
+        if first is not None:  # = numpy.linalg.norm, without its checks
+            gap = scene.ev.position - scene.iv.position
+            distances.append(math.sqrt(gap.dot(gap)))
         if trace is not None:
             speeds = (scene.ev.speed, scene.iv.speed)
             accelerations = tuple(
