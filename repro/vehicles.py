@@ -67,8 +67,6 @@ def _memoised(local_coordinates):
     return coordinates
 
 
-BOX_MARGIN_M = 0.5  # a lane's bounding box: its sampled centre line, widened by this
-SAMPLE_STEP_M = 0.5  # spacing of those samples along the lane
 TIE_MARGIN_M = 1e-3  # a lane is skipped only if its bound beats the best by this
 _REACHABLE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
@@ -78,26 +76,18 @@ def closest_lane(network: RoadNetwork, current: LaneIndex, position, heading):
 
     The candidates are the lanes of the current road and of the roads after it,
     in that order; the result is the first minimum of `distance_with_heading`.
-    A lane whose lower bound exceeds the best distance found (plus a margin far
-    above rounding) cannot be that minimum and is not evaluated: for straight,
-    sine and circular lanes, |r| + the distance beyond the ends is at least the
-    Euclidean distance to the centre line (divided by 1 + |amplitude *
-    pulsation| for a sine lane), hence at least the distance to its box.
+    A lane whose lower bound (`_lower_bound`) exceeds the best distance found,
+    plus a margin far above rounding, cannot be that minimum and is skipped.
     """
     candidates = _reachable(network, current)
     x, y = position.tolist()
     best = network.get_lane(current).distance_with_heading(position, heading)
     distances = {current: best}
-    for index, lane, box in candidates:
+    for index, lane, bound in candidates:
         if index == current:
             continue
-        if box is not None:
-            x0, y0, x1, y1, factor = box
-            dx = x0 - x if x < x0 else (x - x1 if x > x1 else 0.0)
-            dy = y0 - y if y < y0 else (y - y1 if y > y1 else 0.0)
-            reach = (best + TIE_MARGIN_M) * factor
-            if dx > reach or dy > reach or dx * dx + dy * dy > reach * reach:
-                continue
+        if bound is not None and bound(x, y) > best + TIE_MARGIN_M:
+            continue
         distance = distances[index] = lane.distance_with_heading(position, heading)
         if distance < best:
             best = distance
@@ -110,7 +100,7 @@ def closest_lane(network: RoadNetwork, current: LaneIndex, position, heading):
 
 
 def _reachable(network: RoadNetwork, current: LaneIndex) -> tuple:
-    """(index, lane, box) of every lane of the current road and the next ones."""
+    """(index, lane, bound) of every lane of the current road and the next ones."""
     table = _REACHABLE.setdefault(network, {})
     if current not in table:
         _from, _to, _ = current
@@ -120,26 +110,52 @@ def _reachable(network: RoadNetwork, current: LaneIndex) -> tuple:
             indexes += [(_to, after, i) for i in range(len(lanes))]
         lanes = [network.get_lane(index) for index in indexes]
         table[current] = tuple(
-            (index, lane, _box(lane))
+            (index, lane, _lower_bound(lane))
             for index, lane in zip(indexes, lanes, strict=True)
         )
     return table[current]
 
 
-def _box(lane) -> tuple[float, ...] | None:
-    """(x0, y0, x1, y1, factor) bounding the lane's centre line; None: no bound."""
-    if type(lane) not in (StraightLane, SineLane, CircularLane):
+def _lower_bound(lane) -> Callable[[float, float], float] | None:
+    """(x, y) -> a lower bound of `lane.distance_with_heading` there (None: none).
+
+    That distance is |r| + the distance beyond the lane's ends + an angle. On a
+    straight lane the first two terms are computed directly; on a sine lane,
+    from its base line, |r| being at least |r_base| - |amplitude|. On an arc,
+    |r| + the distance beyond the ends is at least the distance to the arc: to
+    its circle within its angular span, to the nearer end outside it.
+    """
+    kind = type(lane)
+    if kind not in (StraightLane, SineLane, CircularLane) or not (
+        math.isfinite(lane.length) and lane.length > 0.0
+    ):
         return None
-    if not (math.isfinite(lane.length) and lane.length > 0.0):
-        return None
-    n = 2 + math.ceil(lane.length / SAMPLE_STEP_M)
-    points = np.array([lane.position(s, 0.0) for s in np.linspace(0, lane.length, n)])
-    low = points.min(axis=0) - BOX_MARGIN_M
-    high = points.max(axis=0) + BOX_MARGIN_M
-    factor = 1.0
-    if type(lane) is SineLane:
-        factor += abs(lane.amplitude * lane.pulsation)
-    return (*low.tolist(), *high.tolist(), factor)
+    if kind is CircularLane:
+        (cx, cy), radius = lane.center.tolist(), lane.radius
+        start, turn, span = lane.start_phase, lane.direction, lane.length / radius
+        (ax, ay), (bx, by) = (lane.position(s, 0.0).tolist() for s in (0, lane.length))
+
+        def arc(x: float, y: float) -> float:
+            dx, dy = x - cx, y - cy
+            if (turn * (math.atan2(dy, dx) - start)) % math.tau <= span:
+                return abs(math.hypot(dx, dy) - radius)
+            return min(math.hypot(x - ax, y - ay), math.hypot(x - bx, y - by))
+
+        return arc
+    (sx, sy), (ux, uy), length = (
+        lane.start.tolist(),
+        lane.direction.tolist(),
+        lane.length,
+    )
+    slack = abs(lane.amplitude) if kind is SineLane else 0.0
+
+    def line(x: float, y: float) -> float:
+        dx, dy = x - sx, y - sy
+        s, r = dx * ux + dy * uy, abs(dy * ux - dx * uy)
+        beyond = s - length if s > length else (-s if s < 0.0 else 0.0)
+        return max(r - slack, 0.0) + beyond
+
+    return line
 
 
 class ActorVehicle(IDMVehicle):

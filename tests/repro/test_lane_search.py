@@ -38,7 +38,7 @@ def test_the_pruned_search_agrees_with_the_full_one(scenario):
     checked = 0
     for current in indexes:
         lane = network.get_lane(current)
-        for _ in range(60):
+        for _ in range(150):
             s = rng.uniform(-15.0, lane.length + 15.0)
             r = rng.uniform(-10.0, 10.0)
             position = np.asarray(lane.position(s, r), dtype=float)
@@ -46,7 +46,7 @@ def test_the_pruned_search_agrees_with_the_full_one(scenario):
             expected = _reference(network, current, position, heading)
             assert closest_lane(network, current, position, heading) == expected
             checked += 1
-    assert checked == 60 * len(indexes)
+    assert checked == 150 * len(indexes)
 
 
 def test_a_tie_goes_to_the_first_lane_in_order():
