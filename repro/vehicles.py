@@ -270,10 +270,7 @@ class YieldTo:
             vehicle.target_speed = self.resume_speed_mps
             return vehicle.acceleration(vehicle, vehicle.front_in_lane())
         vehicle.target_speed = self.yield_speed_mps
-        return min(
-            vehicle.acceleration(vehicle, vehicle.front_in_lane()),
-            vehicle.acceleration(vehicle, self.leader),
-        )
+        return behind_both(vehicle, vehicle.front_in_lane(), self.leader)
 
 
 @dataclass
@@ -289,7 +286,20 @@ class ReactTo:
 
     def acceleration(self, vehicle: ActorVehicle) -> float:
         vehicle.target_speed = self.speed_mps
-        acceleration = vehicle.acceleration(vehicle, vehicle.front_in_lane())
+        front = vehicle.front_in_lane()
         if self.active():
-            acceleration = min(acceleration, vehicle.acceleration(vehicle, self.other))
-        return acceleration
+            return behind_both(vehicle, front, self.other)
+        return vehicle.acceleration(vehicle, front)
+
+
+def behind_both(vehicle: ActorVehicle, front, leader: RoadObject) -> float:
+    """min(IDM acceleration behind `front`, IDM acceleration behind `leader`).
+
+    With no `front`, highway-env's IDM gives its free-road term, and behind
+    `leader` that same term minus a gap term that is >= 0: the second is the
+    minimum (equal or below) unless it is NaN, so the first is not computed.
+    """
+    behind_leader = vehicle.acceleration(vehicle, leader)
+    if front is None and behind_leader == behind_leader:
+        return behind_leader
+    return min(vehicle.acceleration(vehicle, front), behind_leader)

@@ -10,7 +10,7 @@ from highway_env.road.road import Road, RoadNetwork
 from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.objects import Landmark, Obstacle
 
-from repro.vehicles import ActorVehicle, Hold, YieldTo
+from repro.vehicles import ActorVehicle, Hold, YieldTo, behind_both
 
 DT = 1 / 15
 
@@ -86,3 +86,20 @@ def test_the_collision_precheck_never_changes_highway_envs_verdict():
         touched += ours[0].crashed
         road.vehicles.clear()
     assert 100 < touched < 2900
+
+
+def test_yielding_with_no_front_vehicle_gives_the_plain_minimum():
+    rng = np.random.default_rng(6)
+    road = _road()
+    for _ in range(2000):
+        road.vehicles.clear()
+        vehicle = _actor(road, 100.0, rng.uniform(0.0, 30.0))
+        vehicle.target_speed = rng.uniform(0.0, 30.0)
+        leader = _actor(road, 100.0 + rng.uniform(-3.0, 60.0), rng.uniform(0.0, 30.0))
+        front = None if rng.random() < 0.5 else leader
+        plain = min(
+            vehicle.acceleration(vehicle, front),
+            vehicle.acceleration(vehicle, leader),
+        )
+        found = behind_both(vehicle, front, leader)
+        assert np.float64(found).tobytes() == np.float64(plain).tobytes()
