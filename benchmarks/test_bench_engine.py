@@ -1,8 +1,13 @@
 """Engine performance: episodes against stock `merge-v0`, and worker scaling.
 
-Run with ``nox -s bench -- benchmarks/test_bench_engine.py``; the ratios are
-printed at the end of the module. Nothing here asserts a timing.
+Run with ``nox -s bench -- benchmarks/test_bench_engine.py``; the summary at the
+end of the module gives, per scenario, episodes per second on one core and wall
+seconds per simulated second beside stock `merge-v0` measured in the same run
+(docs/performance.md). Nothing here asserts a timing.
 """
+
+import statistics
+import time
 
 import gymnasium as gym
 import highway_env  # noqa: F401  (registers merge-v0)
@@ -15,22 +20,31 @@ from repro.runner import run_tasks
 
 CONFIG = load_config()
 SEEDS = [episode_seed(0, i) for i in range(20)]
-STATS: dict[str, float] = {}
+SCENARIOS = ("merging", "roundabout")
+ROUNDS = 5
+REFERENCE_STEPS = 40  # merge-v0 policy steps per round
+STATS: dict = {}
 
 
 def _summary() -> list[str]:
-    lines = ["", "engine benchmark summary (medians)"]
-    if {"ours_s_per_sim_s", "reference_s_per_sim_s"} <= STATS.keys():
-        ratio = STATS["reference_s_per_sim_s"] / STATS["ours_s_per_sim_s"]
+    lines = ["", "engine benchmark summary (cg-epd, uniform IV, one core)"]
+    if "side_by_side" in STATS:
         lines.append(
-            f"  wall s per simulated s: ours {STATS['ours_s_per_sim_s']:.4f}, "
-            f"merge-v0 step() {STATS['reference_s_per_sim_s']:.4f}: {ratio:.1f}x"
+            f"  side by side, medians of {ROUNDS} alternating rounds "
+            f"({len(SEEDS)} episodes per scenario, {REFERENCE_STEPS} merge-v0 steps):"
         )
-    for scenario in ("merging", "roundabout"):
-        if f"episode_{scenario}" in STATS:
+        rounds = STATS["side_by_side"]
+        reference = statistics.median([r["merge-v0"] for r in rounds])
+        lines.append(f"  merge-v0 step(): {reference:.4f} wall s per simulated s")
+        for scenario in SCENARIOS:
+            episodes_s = statistics.median(
+                [r[f"{scenario} episodes/s"] for r in rounds]
+            )
+            per_sim_s = statistics.median([r[scenario] for r in rounds])
+            ratio = statistics.median([r["merge-v0"] / r[scenario] for r in rounds])
             lines.append(
-                f"  {scenario}: {1 / STATS[f'episode_{scenario}']:.1f} episodes/s "
-                "on one core (cg-epd, uniform IV)"
+                f"  {scenario}: {episodes_s:.1f} episodes/s, {per_sim_s:.4f} wall s "
+                f"per simulated s, {ratio:.1f}x merge-v0"
             )
     if {"workers_1", "workers_2"} <= STATS.keys():
         speedup = STATS["workers_1"] / STATS["workers_2"]
@@ -43,36 +57,61 @@ def report(print_summary):
     print_summary(_summary)
 
 
-@pytest.mark.parametrize("scenario", ["merging", "roundabout"])
-def test_episode(benchmark, scenario):
-    rows = benchmark.pedantic(
-        lambda: [run_episode(CONFIG, scenario, "cg-epd", "uniform", s) for s in SEEDS],
-        rounds=3,
-    )
-    median = benchmark.stats.stats.median
-    STATS[f"episode_{scenario}"] = median / len(SEEDS)
-    if scenario == "merging":
-        STATS["ours_s_per_sim_s"] = median / sum(r.sim_time_s for r in rows)
+def _episodes(scenario: str) -> float:
+    """Simulated seconds of the benchmark's episodes of `scenario`."""
+    rows = [run_episode(CONFIG, scenario, "cg-epd", "uniform", s) for s in SEEDS]
+    return sum(row.sim_time_s for row in rows)
 
 
-def test_reference_merge_v0(benchmark):
-    """Stock merge-v0 through its public step(), for the same simulated time."""
+@pytest.fixture(scope="module")
+def merge_v0():
     env = gym.make("merge-v0")
-    seconds_per_step = 1.0 / env.unwrapped.config["policy_frequency"]
-    steps = 40  # simulated seconds = steps * seconds_per_step
-
-    def loop():
-        env.reset(seed=0)
-        for _ in range(steps):
-            _, _, terminated, truncated, _ = env.step(1)  # IDLE
-            if terminated or truncated:
-                env.reset(seed=0)
-
-    benchmark.pedantic(loop, rounds=3)
-    STATS["reference_s_per_sim_s"] = benchmark.stats.stats.median / (
-        steps * seconds_per_step
-    )
+    yield env
     env.close()
+
+
+def _reference(env) -> float:
+    """Stock merge-v0 through its public step(), IDLE; its simulated seconds."""
+    env.reset(seed=0)
+    for _ in range(REFERENCE_STEPS):
+        _, _, terminated, truncated, _ = env.step(1)  # IDLE
+        if terminated or truncated:
+            env.reset(seed=0)
+    return REFERENCE_STEPS / env.unwrapped.config["policy_frequency"]
+
+
+def _timed(run) -> tuple[float, float]:
+    """(wall seconds, simulated seconds) of one call of `run`."""
+    start = time.perf_counter()
+    simulated = run()
+    return time.perf_counter() - start, simulated
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_episode(benchmark, scenario):
+    benchmark.pedantic(lambda: _episodes(scenario), rounds=ROUNDS, warmup_rounds=1)
+
+
+def test_reference_merge_v0(benchmark, merge_v0):
+    benchmark.pedantic(lambda: _reference(merge_v0), rounds=ROUNDS, warmup_rounds=1)
+
+
+def test_side_by_side(merge_v0):
+    """Alternate ours and merge-v0, round by round, so that both see the same
+    machine load; keep each round's wall seconds per simulated second."""
+    _episodes("merging")  # warm-up
+    _reference(merge_v0)
+    rounds = []
+    for _ in range(ROUNDS):
+        found = {}
+        for scenario in SCENARIOS:
+            wall, simulated = _timed(lambda s=scenario: _episodes(s))
+            found[scenario] = wall / simulated
+            found[f"{scenario} episodes/s"] = len(SEEDS) / wall
+        wall, simulated = _timed(lambda: _reference(merge_v0))
+        found["merge-v0"] = wall / simulated
+        rounds.append(found)
+    STATS["side_by_side"] = rounds
 
 
 @pytest.mark.parametrize("workers", [1, 2])
