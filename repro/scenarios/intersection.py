@@ -12,6 +12,7 @@ passed the conflict point by `yield_gap_m`, then go; if both yield, both wait
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,6 +38,7 @@ ROUTES = {  # (approach, crossing, exit) lanes: EV from the south, IV from the w
     "ev": (("o0", "ir0", 0), ("ir0", "il2", 0), ("il2", "o2", 0)),
     "iv": (("o1", "ir1", 0), ("ir1", "il3", 0), ("il3", "o3", 0)),
 }
+EDGES = {who: tuple(index[:2] for index in route) for who, route in ROUTES.items()}
 
 
 @dataclass(frozen=True)
@@ -77,27 +79,37 @@ class Intersection(Scenario):
         env._make_road()
         return env.road.network
 
-    def _lanes(self, who: str):
-        return [self.network.get_lane(index) for index in ROUTES[who]]
+    @functools.cached_property
+    def _route_lanes(self) -> dict[str, list]:
+        return {
+            who: [self.network.get_lane(index) for index in route]
+            for who, route in ROUTES.items()
+        }
 
-    def _conflict_s_m(self, who: str) -> float:
-        """Where the two crossing lanes meet, along `who`'s crossing lane."""
+    def _lanes(self, who: str):
+        return self._route_lanes[who]
+
+    @functools.cached_property
+    def _conflict_s(self) -> dict[str, float]:
+        """Where the two crossing lanes meet, along each player's crossing lane."""
         ev_cross, iv_cross = self._lanes("ev")[1], self._lanes("iv")[1]
         point = np.array([ev_cross.start[0], iv_cross.start[1]])
-        return float(self._lanes(who)[1].local_coordinates(point)[0])
+        return {
+            who: float(self._lanes(who)[1].local_coordinates(point)[0])
+            for who in ROUTES
+        }
 
     def _path_of(self, who: str, vehicle) -> float:
         approach, cross, _ = self._lanes(who)
-        edges = [index[:2] for index in ROUTES[who]]
         s = float(vehicle.lane.local_coordinates(vehicle.position)[0])
-        conflict = self._conflict_s_m(who)
+        conflict = self._conflict_s[who]
         offsets = (-approach.length - conflict, -conflict, cross.length - conflict)
-        return s + offsets[edges.index(vehicle.lane_index[:2])]
+        return s + offsets[EDGES[who].index(vehicle.lane_index[:2])]
 
     def _position(self, who: str, path_m: float):
         """(lane index, longitudinal position) of path position `path_m` (approach)."""
         approach = self._lanes(who)[0]
-        s = path_m + approach.length + self._conflict_s_m(who)
+        s = path_m + approach.length + self._conflict_s[who]
         if s < 0.0:
             raise ValueError(
                 f"intersection: {who.upper()} start {-path_m:.1f} m before the "
@@ -163,7 +175,7 @@ class Intersection(Scenario):
         """Along the route whose lanes `vehicle` is on (inf: off both routes)."""
         edge = vehicle.lane_index[:2]
         for who in ("ev", "iv"):
-            if edge in {index[:2] for index in ROUTES[who]}:
+            if edge in EDGES[who]:
                 return self._path_of(who, vehicle)
         return np.inf
 
