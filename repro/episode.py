@@ -185,9 +185,8 @@ def run_episode(
         actuator.step(scene, t)
         scene.road.act()
         scene.road.step(dt)
-        if first is not None:  # = numpy.linalg.norm, without its checks
-            gap = scene.ev.position - scene.iv.position
-            distances.append(math.sqrt(gap.dot(gap)))
+        if first is not None:
+            distances.append(centre_distance(scene.ev.position, scene.iv.position))
         if trace is not None:
             speeds = (scene.ev.speed, scene.iv.speed)
             accelerations = tuple(
@@ -247,3 +246,12 @@ def _collided_with(scene: Scene) -> str:
 
 
 FIELDS = tuple(f.name for f in dataclasses.fields(EpisodeResult))
+
+
+def centre_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """Euclidean distance of two 2-D positions in plain float arithmetic, so the
+    same on every CPU (BLAS's dot, which `numpy.linalg.norm` uses, may fuse the
+    multiply-add on one machine and not on another)."""
+    (ax, ay), (bx, by) = a.tolist(), b.tolist()
+    dx, dy = ax - bx, ay - by
+    return math.sqrt(dx * dx + dy * dy)

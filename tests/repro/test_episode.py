@@ -2,13 +2,14 @@
 
 import dataclasses
 import math
+from fractions import Fraction
 
 import numpy as np
 import pytest
 
 from repro.chunks import episode_seed
 from repro.config import config_from_dict, load_config
-from repro.episode import EpisodeResult, Trace, run_episode
+from repro.episode import EpisodeResult, Trace, centre_distance, run_episode
 from repro.scenarios import get_scenario
 
 CONFIG = load_config()
@@ -118,3 +119,18 @@ def test_every_method_runs_under_every_iv_policy(scenario, iv_policy):
         row = run_episode(CONFIG, scenario, name, iv_policy, SEEDS[7])
         assert row.error == "" and row.outcome in ("collision", "success", "failure")
         assert row.method == name and row.n_decisions >= 1
+
+
+def test_the_centre_distance_is_the_unfused_sum_on_every_cpu():
+    """Squares rounded, then added: what a CPU whose BLAS fuses the multiply-add
+    (and `numpy.linalg.norm` with it) gives differs in the last bit."""
+    rng = np.random.default_rng(7)
+    differing = 0
+    for _ in range(2000):
+        a, b = rng.normal(0.0, 40.0, 2), rng.normal(0.0, 40.0, 2)
+        dx, dy = (a - b).tolist()
+        unfused = math.sqrt(float(Fraction(dx * dx) + Fraction(dy * dy)))
+        fused = math.sqrt(float(Fraction(dx) ** 2 + Fraction(dy * dy)))
+        assert centre_distance(a, b) == unfused
+        differing += unfused != fused
+    assert differing > 0  # the sample holds cases where the two differ
