@@ -38,10 +38,13 @@ def _groups(*names: str) -> tuple[str, ...]:
 @nox.session
 def tests(session: nox.Session) -> None:
     """Run the core test suite (unit, property, integration, regression, the
-    3-kill chaos test) without Ray and qiskit; ``-- -m slow`` runs the slow
-    tests (the 10-kill chaos test) instead."""
+    3-kill chaos test) without Ray and qiskit, spread over the cores by
+    pytest-xdist; ``-- -m slow`` runs the slow tests (the 10-kill chaos test)
+    instead."""
     session.install("-e", ".[sim,rerun,plots]", *_groups("test"))
-    session.run("pytest", "-m", "not slow", *OWN_SESSIONS, *session.posargs)
+    session.run(
+        "pytest", "-n", "auto", "-m", "not slow", *OWN_SESSIONS, *session.posargs
+    )
 
 
 @nox.session(name="tests-core")

@@ -4,6 +4,7 @@ every knob on changes episodes, presets load, and runs stay deterministic."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import pytest
 
@@ -55,11 +56,19 @@ def test_a_knob_off_is_the_default_and_on_changes_episodes(knob):
     off = dataclasses.fields(Uncertainty)[list(ON).index(knob)].default
     off = list(off) if isinstance(off, tuple) else off
     assert config_from_dict({"uncertainty": {knob: off}}) == RunConfig()
-    method = METHOD_FOR.get(knob, "cor-mp")
-    extra = {"protocol": {"background_vehicles": 2}} if "traffic" in knob else {}
-    base = config_from_dict(extra)
-    turned_on = config_from_dict({**extra, "uncertainty": {knob: ON[knob]}})
-    assert _episodes(base, method) != _episodes(turned_on, method)
+    method, traffic = METHOD_FOR.get(knob, "cor-mp"), "traffic" in knob
+    turned_on = config_from_dict({**_extra(traffic), "uncertainty": {knob: ON[knob]}})
+    assert _episodes_off(method, traffic) != _episodes(turned_on, method)
+
+
+def _extra(traffic: bool) -> dict:
+    return {"protocol": {"background_vehicles": 2}} if traffic else {}
+
+
+@functools.cache
+def _episodes_off(method: str, traffic: bool) -> list[str]:
+    """Every knob off, run once for all the knobs with that method and traffic."""
+    return _episodes(config_from_dict(_extra(traffic)), method)
 
 
 def test_the_paper_preset_is_the_default_config():
