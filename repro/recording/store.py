@@ -48,7 +48,11 @@ SPOOL = ".spool"
 
 def cell_rrd_path(root: str | Path, run: str, row) -> Path:
     """`root/<run>/<scenario>/<method>/<iv_policy>.rrd` (the `cell` layout)."""
-    return Path(root) / run / row.scenario / row.method / f"{row.iv_policy}.rrd"
+    return _cell_file(Path(root) / run, row.scenario, row.method, row.iv_policy)
+
+
+def _cell_file(run_dir: Path, scenario: str, method: str, iv_policy: str) -> Path:
+    return run_dir / scenario / method / f"{iv_policy}.rrd"
 
 
 @dataclass(frozen=True)
@@ -104,11 +108,9 @@ class RecordingStore:
         """Merge every spooled cell into its cell file; return the files written."""
         written = []
         for spool_dir in sorted(self.run_dir.glob(f"{SPOOL}/*/*/*")):
-            scenario, method, iv_policy = spool_dir.relative_to(
-                self.run_dir / SPOOL
-            ).parts
-            target = self.run_dir / scenario / method / f"{iv_policy}.rrd"
-            if _merge_cell(target, scenario, spool_dir):
+            cell = spool_dir.relative_to(self.run_dir / SPOOL).parts
+            target = _cell_file(self.run_dir, *cell)
+            if _merge_cell(target, cell[0], spool_dir):
                 written.append(target)
         return written
 
