@@ -68,3 +68,18 @@ def test_reproduce_refuses_an_unknown_protocol_in_one_line(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("error: --protocol: unknown 'nope'") and err.count("\n") == 1
     assert not any(tmp_path.iterdir())
+
+
+def test_a_presets_table_splits_cr_into_the_iv_and_traffic():
+    from dataclasses import replace
+
+    from repro.reproduce.robustness import CSV_FIELDS, HEAD, table_cells
+
+    robust = _row("uncertain", "merging", "idm", 30, 300)
+    row = replace(
+        robust.row, iv_collisions=12, traffic_collisions=18,
+        iv_collision_rate=0.03, traffic_collision_rate=0.045,
+    )  # fmt: skip
+    cells = dict(zip(HEAD, table_cells(row), strict=True))
+    assert (cells["CR IV"], cells["CR traffic"]) == ("3.0%", "4.5%")
+    assert {"iv_collision_rate", "traffic_collision_rate"} <= set(CSV_FIELDS)
