@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import statistics
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass
 
@@ -27,12 +28,29 @@ def wilson_interval(
     return (low, high)
 
 
+def t_interval(values: list[float], confidence: float = 0.95) -> tuple[float, float]:
+    """Student-t interval of the mean (scipy); the mean and standard deviation
+    from `statistics` (exactly rounded, the same on every CPU). NaN below two."""
+    if len(values) < 2:
+        return (math.nan, math.nan)
+    from scipy import stats
+
+    scale = statistics.stdev(values) / math.sqrt(len(values))
+    if scale == 0.0:
+        return (statistics.fmean(values),) * 2
+    low, high = stats.t.interval(
+        confidence, len(values) - 1, loc=statistics.fmean(values), scale=scale
+    )
+    return (float(low), float(high))
+
+
 @dataclass(frozen=True)
 class CellResult:
     """The results of one cell (scenario, method, IV policy): a `summary.json` record.
 
     Rates are fractions in [0, 1] over the episodes that ran without error;
-    intervals are 95 % Wilson intervals (low, high).
+    the rates' intervals are 95 % Wilson intervals (low, high), the time to
+    goal's a 95 % Student-t interval of its mean.
     """
 
     scenario: str
@@ -48,6 +66,14 @@ class CellResult:
     success_rate: float
     success_rate_ci: tuple[float, float]
     mean_headway_m: float
+    mean_time_to_goal_s: float  # over the successes
+    mean_time_to_goal_s_ci: tuple[float, float]
+    mean_progress_ratio: float
+    unnecessary_yields: int
+    unnecessary_yield_rate: float
+    unnecessary_yield_rate_ci: tuple[float, float]
+    median_min_ttc_s: float
+    median_pet_s: float  # over the episodes with a PET
 
     def to_dict(self) -> dict:
         """A JSON-ready copy (intervals as lists)."""
@@ -68,6 +94,8 @@ def summarize(rows: Iterable[EpisodeResult]) -> list[CellResult]:
         collisions = sum(r.outcome == "collision" for r in ok)
         successes = sum(r.outcome == "success" for r in ok)
         headways = [r.headway_m for r in ok if not math.isnan(r.headway_m)]
+        times = [r.time_to_goal_s for r in ok if r.outcome == "success"]
+        unnecessary = sum(r.unnecessary_yield for r in ok)
         results.append(
             CellResult(
                 scenario=scenario,
@@ -83,6 +111,22 @@ def summarize(rows: Iterable[EpisodeResult]) -> list[CellResult]:
                 success_rate=successes / n if n else math.nan,
                 success_rate_ci=wilson_interval(successes, n),
                 mean_headway_m=mean(headways),
+                mean_time_to_goal_s=mean(times),
+                mean_time_to_goal_s_ci=t_interval(times),
+                mean_progress_ratio=mean(
+                    [r.progress_ratio for r in ok if not math.isnan(r.progress_ratio)]
+                ),
+                unnecessary_yields=unnecessary,
+                unnecessary_yield_rate=unnecessary / n if n else math.nan,
+                unnecessary_yield_rate_ci=wilson_interval(unnecessary, n),
+                median_min_ttc_s=_median([r.min_ttc_s for r in ok]),
+                median_pet_s=_median([r.pet_s for r in ok]),
             )
         )
     return results
+
+
+def _median(values: list[float]) -> float:
+    """The median of the values that are not NaN (NaN if none)."""
+    kept = [v for v in values if not math.isnan(v)]
+    return statistics.median(kept) if kept else math.nan

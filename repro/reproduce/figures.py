@@ -179,6 +179,54 @@ def rates(rows):
     return fig
 
 
+def safety_efficiency(rows, where: str):
+    """Ours: CR against mean time to goal per method, one panel per scenario, with
+    95 % intervals (Wilson for CR, Student-t over the successes for the time).
+    A method without a success has no time to goal and is listed in the title."""
+    scenarios = list(dict.fromkeys(r.scenario for r in rows))
+    fig, axes = plt.subplots(
+        1, len(scenarios), figsize=(6.5 * len(scenarios), 5.5), squeeze=False
+    )
+    labels = list(dict.fromkeys(r.label for r in rows))
+    colours = plt.cm.tab20(np.linspace(0, 1, max(len(labels), 2)))
+    markers = "osD^v<>PXh*"
+    for ax, scenario in zip(axes[0], scenarios, strict=True):
+        missing = []
+        for r in (r for r in rows if r.scenario == scenario):
+            x, y = r.mean_time_to_goal_s, r.collision_rate
+            if np.isnan(x):
+                missing.append(r.label)
+                continue
+            i = labels.index(r.label)
+            ax.errorbar(
+                x,
+                y,
+                xerr=_half_widths(x, r.mean_time_to_goal_s_ci),
+                yerr=_half_widths(y, r.collision_rate_ci),
+                fmt=markers[i % len(markers)],
+                color=colours[i],
+                capsize=3,
+                label=r.label,
+            )
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_xlabel("mean time to goal of the successes (s)")
+        ax.set_ylabel("collision rate")
+        none = f"\nno success: {', '.join(missing)}" if missing else ""
+        ax.set_title(f"{scenario}{none}", fontsize=10)
+        ax.legend(fontsize=7)
+    fig.suptitle(
+        f"Ours: safety against efficiency, {where} (95 % Wilson and Student-t)"
+    )
+    return fig
+
+
+def _half_widths(value: float, interval) -> list[list[float]]:
+    """Error-bar lengths below and above `value` (0 where the interval is NaN)."""
+    low, high = interval
+    return [[0.0 if np.isnan(low) else max(value - low, 0.0)],
+            [0.0 if np.isnan(high) else max(high - value, 0.0)]]  # fmt: skip
+
+
 def write_all(directory: Path, rows, measured: Calibration) -> list[Path]:
     """Every figure, into `directory`; returns their paths."""
     figures = {
@@ -187,6 +235,7 @@ def write_all(directory: Path, rows, measured: Calibration) -> list[Path]:
         "fig_gate_pairs": gate_pairs(),
         "fig_calibration": calibration(measured),
         "fig_rates": rates(rows),
+        "fig_safety_efficiency": safety_efficiency(rows, "the paper's grid"),
     }
     return [_save(fig, directory / f"{name}.png") for name, fig in figures.items()]
 

@@ -53,6 +53,7 @@ def write_report(
             "(ours only).</p>",
             _html_table(beyond, settings),
         ]
+    parts += measures_section(rows)
     parts += claims_section(claim_rows)
     parts.append("<h2>Figures</h2>")
     for figure in figure_paths:
@@ -64,6 +65,31 @@ def write_report(
     parts += sweep_section(Path(settings.sweeps_dir))
     parts.append("</body></html>\n")
     files.write_text(path, "\n".join(parts))
+
+
+MEASURES_NOTE = (
+    'Ours, beyond the paper (docs/protocol.md, "Measures of safety and '
+    'efficiency"): the mean time to goal of the successes (95 % Student-t), the '
+    "mean progress ratio (1: as fast as holding the initial speed), the share of "
+    "episodes whose EV yielded where going was safe (the same episode replayed "
+    "with the EV going; 95 % Wilson), and the medians of the minimum TTC (inf: "
+    "never on a collision course) and of the PET; figure fig_safety_efficiency."
+)
+
+
+def measures_section(rows: list[ResultRow]) -> list[str]:
+    """HTML for every row's efficiency and surrogate safety measures."""
+    head = ("scenario", "method", "n", "CR", "SR", *robustness.MEASURE_HEAD)
+    cells = [
+        [r.scenario, r.label, str(r.episodes), pct(r.collision_rate),
+         pct(r.success_rate), *robustness.measure_cells(r)]
+        for r in rows
+    ]  # fmt: skip
+    return [
+        "<h2>Safety and efficiency</h2>",
+        f"<p>{html.escape(MEASURES_NOTE)}</p>",
+        _plain_table(head, cells),
+    ]
 
 
 def claims_section(claim_rows: list[Claim]) -> list[str]:
@@ -118,7 +144,8 @@ def robustness_section(robust: list[RobustnessRow]) -> list[str]:
     parts = [
         "<h2>Robustness under uncertainty</h2><p>Every method under the "
         "uncertainty presets, with the ranking claims tested per preset "
-        "(the figures fig_robustness and fig_calibration_&lt;preset&gt; above).</p>"
+        "(the figures fig_robustness, fig_safety_efficiency_&lt;preset&gt; and "
+        "fig_calibration_&lt;preset&gt; above).</p>"
     ]
     found = robustness.rankings(robust)
     for preset in robustness.PRESETS:
@@ -149,7 +176,8 @@ def aggregates_section(improvements: list) -> list[str]:
         "scenario x preset x decision loop of the robustness section; P(X better "
         "than Y) is averaged over the tasks (Agarwal et al. 2021), with a 95 % "
         "stratified-bootstrap interval; the figure fig_aggregates above adds the "
-        "performance profiles of CR and time to goal (a success's episode end).</p>",
+        "performance profiles of CR and time to goal (the successes' "
+        "time_to_goal_s).</p>",
         _plain_table(
             ("metric", "X", "Y", "tasks", "P(X better than Y)", "95 % interval"),
             rows,

@@ -9,7 +9,8 @@ equilibrium most often) are tested per preset with `claims.ranktest.rank_test`
 (one-sided Fisher exact against each competitor), and under
 `paper-calibrated`, fitted to QG-G4's merging row only, every other paper row
 is an out-of-sample check.
-Outputs: `robustness.csv`, `robustness.md`, `figures/fig_robustness.png` and
+Outputs: `robustness.csv`, `robustness.md`, `figures/fig_robustness.png`,
+`figures/fig_safety_efficiency_<preset>.png` (CR against time to goal) and
 `figures/fig_calibration_<preset>.png`.
 """
 
@@ -25,7 +26,14 @@ from repro.experiments.results import Results
 from repro.reproduce.cells import PRESETS, Cell, robustness_point
 from repro.reproduce.claims.ranktest import holm_rankings, rank_test
 from repro.reproduce.claims.stats import Count
-from repro.reproduce.table import ResultRow, num, pct, result_row
+from repro.reproduce.table import (
+    MEASURE_FIELDS,
+    ResultRow,
+    measure_values,
+    num,
+    pct,
+    result_row,
+)
 from repro.rundir import files
 
 FULL_EPISODES = 400  # per cell and preset: Wilson half-width <= 4.9 points
@@ -127,9 +135,14 @@ CSV_FIELDS = (
     "collision_rate_high", "paper_collision_rate", "success_rate", "success_rate_low",
     "success_rate_high", "paper_success_rate", "mean_headway_m", "equilibria",
 )  # fmt: skip
+CSV_FIELDS += MEASURE_FIELDS
+MEASURE_HEAD = (
+    "T goal s [95% CI]", "progress", "unnecessary yield [95% CI]",
+    "min TTC s (median)", "PET s (median)",
+)  # fmt: skip
 HEAD = (
     "scenario", "method", "n", "CR [95% CI]", "CR paper", "SR [95% CI]", "SR paper",
-    "HD m", "on an equilibrium",
+    "HD m", "on an equilibrium", *MEASURE_HEAD,
 )  # fmt: skip
 RANKING_NOTE = (
     "Ranking claims (one-sided Fisher exact against each competitor, 5 %, with "
@@ -160,6 +173,20 @@ def table_cells(r: ResultRow) -> list[str]:
         _paper(r, "success_rate"),
         num(r.mean_headway_m),
         pct(share),
+        *measure_cells(r),
+    ]
+
+
+def measure_cells(r: ResultRow) -> list[str]:
+    """The efficiency and surrogate-safety cells of a row, as text (`MEASURE_HEAD`)."""
+    t_low, t_high = r.mean_time_to_goal_s_ci
+    y_low, y_high = r.unnecessary_yield_rate_ci
+    return [
+        f"{num(r.mean_time_to_goal_s)} [{num(t_low)}, {num(t_high)}]",
+        num(r.mean_progress_ratio),
+        f"{pct(r.unnecessary_yield_rate)} [{pct(y_low)}, {pct(y_high)}]",
+        num(r.median_min_ttc_s),
+        num(r.median_pet_s),
     ]
 
 
@@ -181,7 +208,7 @@ def write_tables(rows: list[RobustnessRow], results: Results, out: Path) -> list
                 *r.collision_rate_ci, _blank(r.paper_value("collision_rate")),
                 r.success_rate, *r.success_rate_ci,
                 _blank(r.paper_value("success_rate")), r.mean_headway_m,
-                r.equilibrium_count,
+                r.equilibrium_count, *measure_values(r).values(),
             ]
         )  # fmt: skip
     files.write_text(out / "robustness.csv", stream.getvalue())
@@ -257,6 +284,11 @@ def write_figures(rows: list[RobustnessRow], results: Results, out: Path) -> lis
         ax.legend(fontsize=8)
     paths = [figures._save(fig, out / "figures" / "fig_robustness.png")]
     for preset in PRESETS:
+        fig = figures.safety_efficiency(
+            [r.row for r in rows if r.preset == preset], f"preset {preset}"
+        )
+        name = f"fig_safety_efficiency_{preset}.png"
+        paths.append(figures._save(fig, out / "figures" / name))
         fig = figures.calibration(results.calibration(robustness_point(preset)))
         fig.suptitle(f"Calibration under preset {preset}: P(outcome | joint action)")
         paths.append(

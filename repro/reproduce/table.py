@@ -27,6 +27,18 @@ from repro.rundir import files
 
 QUANTITIES = ("collision_rate", "success_rate", "mean_headway_m")
 """The quantities the paper's table reports, by their names here."""
+MEASURES = (
+    "mean_time_to_goal_s", "mean_progress_ratio", "unnecessary_yield_rate",
+    "median_min_ttc_s", "median_pet_s",
+)  # fmt: skip
+"""Ours beyond the paper: efficiency and surrogate safety (docs/protocol.md)."""
+WITH_INTERVALS = ("mean_time_to_goal_s", "unnecessary_yield_rate")
+MEASURE_FIELDS = tuple(
+    name
+    for q in MEASURES
+    for name in ((q, f"{q}_low", f"{q}_high") if q in WITH_INTERVALS else (q,))
+)
+"""The measures' CSV columns: each value, then its interval's ends if it has one."""
 STATES = ("s00", "s01", "s10", "s11")
 SOURCES = {"paper": "paper", "ablation": "ours (ablation)", "beyond": "ours (beyond)"}
 
@@ -187,6 +199,7 @@ CSV_FIELDS = [
 for _q in QUANTITIES:
     CSV_FIELDS += [_q, f"{_q}_low", f"{_q}_high", f"paper_{_q}", f"{_q}_flag"]
 CSV_FIELDS += ["equilibrium_share", "predicted_collision_rate"]
+CSV_FIELDS += MEASURE_FIELDS
 
 
 def csv_record(row: ResultRow) -> dict:
@@ -200,7 +213,18 @@ def csv_record(row: ResultRow) -> dict:
         flat[f"{q}_flag"] = row.outside(q)
     flat["equilibrium_share"] = row.equilibrium_share
     flat["predicted_collision_rate"] = row.predicted_collision_rate
+    flat.update(measure_values(row))
     return flat
+
+
+def measure_values(row: CellResult) -> dict[str, float]:
+    """The row's `MEASURE_FIELDS`, by name."""
+    found = {}
+    for q in MEASURES:
+        found[q] = getattr(row, q)
+        if q in WITH_INTERVALS:
+            found[f"{q}_low"], found[f"{q}_high"] = getattr(row, f"{q}_ci")
+    return found
 
 
 def write_table(rows: list[ResultRow], out: Path) -> None:
@@ -235,9 +259,10 @@ def markdown_table(rows: list[ResultRow]) -> str:
         "",
         "`!` after a paper value: it lies outside our 95 % interval (Wilson for "
         "rates, normal for headway). `-`: the paper gives no value. Ablation rows "
-        "are ours; the paper has none. Our headway is the mean EV-IV centre "
-        "distance from the EV's decision to the episode's end (the paper does "
-        "not define its own).",
+        "are ours; the paper has none. Our headway is the mean straight-line "
+        "distance between the EV's and the IV's centres, sampled after every "
+        "simulation step from the EV's first decision to the episode's end "
+        "(docs/protocol.md; the paper does not define its own).",
         "",
     ]
     if beyond:

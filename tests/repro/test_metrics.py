@@ -1,11 +1,12 @@
-"""Wilson intervals and the per-cell summary."""
+"""Wilson and Student-t intervals and the per-cell summary."""
 
 import math
 
 import pytest
 
+from repro.engine.episode import EpisodeResult
 from repro.metrics import Z_95 as Z
-from repro.metrics import wilson_interval
+from repro.metrics import summarize, t_interval, wilson_interval
 
 
 def test_wilson_known_value():
@@ -87,3 +88,40 @@ def test_a_missing_statistics_library_is_found_before_work_in_one_line(monkeypat
     assert hint.startswith("scipy is not installed") and "'.[analysis]'" in hint
     assert "\n" not in hint
     assert extras.EXTRAS["statsmodels"] == "sim"
+
+
+def _episode(i, outcome, time_to_goal_s, unnecessary, min_ttc_s, pet_s, error=""):
+    nan = float("nan")
+    return EpisodeResult(
+        "merging", "m", "uniform", i, i, 1, 1, nan, nan, nan, nan, "", 1, outcome,
+        "", False, 10.0, 12.0, time_to_goal_s, 0.5 + 0.1 * i, unnecessary,
+        min_ttc_s, pet_s, 160.0, 15.0, 100.0, 16.0, 0.0, error,
+    )  # fmt: skip
+
+
+def test_the_cell_summarises_efficiency_and_surrogate_safety():
+    from scipy import stats
+
+    nan, inf = float("nan"), float("inf")
+    rows = [
+        _episode(0, "success", 10.0, True, inf, 2.0),
+        _episode(1, "success", 12.0, False, 2.0, 1.0),
+        _episode(2, "failure", 15.0, False, 3.0, nan),  # reached, with a violation
+        _episode(3, "collision", nan, False, 0.0, 0.0),
+        _episode(4, "error", nan, True, nan, nan, error="boom"),
+    ]
+    (cell,) = summarize(rows)
+    assert cell.episodes == 4 and cell.errors == 1
+    assert cell.mean_time_to_goal_s == 11.0  # the successes only
+    expected = stats.t.interval(0.95, 1, loc=11.0, scale=math.sqrt(2.0) / math.sqrt(2))
+    assert cell.mean_time_to_goal_s_ci == pytest.approx(expected)
+    assert cell.mean_progress_ratio == pytest.approx(0.65)
+    assert (cell.unnecessary_yields, cell.unnecessary_yield_rate) == (1, 0.25)
+    assert cell.unnecessary_yield_rate_ci == wilson_interval(1, 4)
+    assert cell.median_min_ttc_s == 2.5  # inf counts: never on a collision course
+    assert cell.median_pet_s == 1.0  # over the episodes with a PET
+
+
+def test_the_time_interval_needs_two_successes_and_spread():
+    assert all(math.isnan(v) for v in t_interval([3.0]))
+    assert t_interval([3.0, 3.0]) == (3.0, 3.0)

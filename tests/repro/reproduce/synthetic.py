@@ -21,6 +21,7 @@ from repro.reproduce import paper_cells
 from repro.reproduce.table import ResultRow
 
 HEADWAY_M = 10.0
+TIME_TO_GOAL_S = 10.0
 
 
 def row(cell, n: int, collision_rate: float, success_rate: float, **extra) -> ResultRow:
@@ -45,8 +46,17 @@ def row(cell, n: int, collision_rate: float, success_rate: float, **extra) -> Re
         success_rate=successes / n,
         success_rate_ci=wilson_interval(successes, n),
         mean_headway_m=headway,
+        mean_time_to_goal_s=TIME_TO_GOAL_S,
+        mean_time_to_goal_s_ci=(TIME_TO_GOAL_S - 0.5, TIME_TO_GOAL_S + 0.5),
+        mean_progress_ratio=0.8,
+        unnecessary_yields=0,
+        unnecessary_yield_rate=0.0,
+        unnecessary_yield_rate_ci=wilson_interval(0, n),
+        median_min_ttc_s=3.0,
+        median_pet_s=2.0,
     )
     fields = {f.name: getattr(result, f.name) for f in dataclasses.fields(CellResult)}
+    fields.update({k: extra.pop(k) for k in list(extra) if k in fields})
     values = dict(
         label=cell.label,
         section=cell.section,

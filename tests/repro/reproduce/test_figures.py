@@ -62,6 +62,7 @@ def test_calibration_labels_are_readable_on_dark_cells():
             ("merging", j, k): CellResult(
                 "merging", f"forced-{j}", f"forced-{k}", 10, 0, round(10 * c),
                 10 - round(10 * c), 0, c, (c, c), 1 - c, (1 - c, 1 - c), 10.0,
+                8.0, (7.5, 8.5), 0.8, 0, 0.0, (0.0, 0.3), 3.0, 2.0,
             )
             for (j, k), c in rates.items()
         }
@@ -87,3 +88,23 @@ def test_rates_plots_every_row_with_the_papers_values(rows):
         ]
         assert cr_ax.get_ylim()[0] < 0 and cr_ax.get_ylim()[1] > 1
         assert "success rate" in sr_ax.get_title()
+
+
+def test_safety_efficiency_plots_cr_against_time_to_goal_with_both_intervals(rows):
+    rows = replace(rows, "merging", "qg-g4", mean_time_to_goal_s=12.0,
+                   mean_time_to_goal_s_ci=(11.0, 13.5), collision_rate=0.2,
+                   collision_rate_ci=(0.1, 0.35))  # fmt: skip
+    rows = replace(rows, "merging", "cg-epd", mean_time_to_goal_s=float("nan"))
+    fig = figures.safety_efficiency(rows, "preset uncertain")
+    assert "preset uncertain" in fig._suptitle.get_text()
+    scenarios = list(dict.fromkeys(r.scenario for r in rows))
+    assert len(fig.axes) == len(scenarios)
+    ax = fig.axes[scenarios.index("merging")]
+    assert "no success: cg-epd" in ax.get_title()
+    labels = ax.get_legend_handles_labels()[1]
+    merging = [r.label for r in rows if r.scenario == "merging"]
+    assert labels == [m for m in merging if m != "cg-epd"]
+    line, _, (x_bars, y_bars) = ax.containers[labels.index("qg-g4")]
+    assert (line.get_xdata()[0], line.get_ydata()[0]) == (12.0, 0.2)
+    assert np.allclose(x_bars.get_segments()[0], [[11.0, 0.2], [13.5, 0.2]])
+    assert np.allclose(y_bars.get_segments()[0], [[12.0, 0.1], [12.0, 0.35]])

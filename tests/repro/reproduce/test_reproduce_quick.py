@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -35,7 +36,10 @@ FIGURES = (
     "fig_gate_pairs",
     "fig_calibration",
     "fig_rates",
+    "fig_safety_efficiency",
     "fig_robustness",
+    "fig_safety_efficiency_uncertain",
+    "fig_safety_efficiency_paper-calibrated",
     "fig_calibration_uncertain",
     "fig_calibration_paper-calibrated",
     "fig_aggregates",
@@ -90,6 +94,13 @@ def test_table_csv_has_every_cell_with_numbers(quick):
             for k in ("collision_rate_low", "collision_rate", "collision_rate_high")
         )
         assert low - 1e-12 <= cr <= high + 1e-12  # Wilson bounds carry rounding
+        assert 0.0 <= float(row["unnecessary_yield_rate"]) <= 1.0
+        assert float(row["mean_progress_ratio"]) > 0.0
+        low, mean, high = (float(row[k]) for k in (
+            "mean_time_to_goal_s_low", "mean_time_to_goal_s", "mean_time_to_goal_s_high"
+        ))  # fmt: skip
+        assert math.isnan(mean) or 0.0 < mean <= 20.0
+        assert not low <= high or low <= mean <= high  # NaN below two successes
         if row["source"] == "paper":
             ref = paper.RESULTS[(row["scenario"], row["method"])]
             assert float(row["paper_collision_rate"]) == ref.collision_rate
@@ -145,7 +156,8 @@ def test_report_is_self_contained(quick):
     _, out, _ = quick
     parser = _Collector()
     parser.feed((out / "report.html").read_text())
-    assert parser.tables >= 2
+    assert parser.tables >= 3
+    assert "<h2>Safety and efficiency</h2>" in (out / "report.html").read_text()
     assert len(parser.images) == len(FIGURES)
     assert all(src.startswith("data:image/png;base64,") for src in parser.images)
     assert (
@@ -223,7 +235,8 @@ def test_robustness_covers_every_method_under_each_preset(quick):
     assert all(int(r["episodes"]) == ROBUSTNESS_EPISODES for r in rows)
     text = (out / "robustness.md").read_text()
     assert all(f"## Preset `{p}`" in text for p in PRESETS)
-    assert "one-sided Fisher exact" in text
+    assert "one-sided Fisher exact" in text and "unnecessary yield" in text
+    assert all(0.0 <= float(r["unnecessary_yield_rate"]) <= 1.0 for r in rows)
 
 
 def test_show_opens_the_episodes_of_a_reproduction_cell(quick):

@@ -15,7 +15,7 @@ def _row(preset, scenario, method, collisions, successes, n=400, equilibria=200)
     result = CellResult(
         scenario, method, "uniform", n, 0, collisions, successes,
         n - collisions - successes, collisions / n, (0.0, 1.0), successes / n,
-        (0.0, 1.0), 10.0,
+        (0.0, 1.0), 10.0, 8.0, (7.5, 8.5), 0.8, 0, 0.0, (0.0, 0.1), 3.0, 2.0,
     )  # fmt: skip
     section = "paper" if (scenario, method) in paper.RESULTS else "ablation"
     members = [_episode(scenario, method, i, i < equilibria) for i in range(n)]
