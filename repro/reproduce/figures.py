@@ -185,11 +185,11 @@ def safety_efficiency(rows, where: str):
     A method without a success has no time to goal and is listed in the title."""
     scenarios = list(dict.fromkeys(r.scenario for r in rows))
     fig, axes = plt.subplots(
-        1, len(scenarios), figsize=(6.5 * len(scenarios), 5.5), squeeze=False
+        1, len(scenarios), figsize=(5.5 * len(scenarios) + 2.5, 5.5), squeeze=False
     )
     labels = list(dict.fromkeys(r.label for r in rows))
-    colours = plt.cm.tab20(np.linspace(0, 1, max(len(labels), 2)))
-    markers = "osD^v<>PXh*"
+    markers = "osD^v<>PXh*"  # 11 markers against 10 colours: every pair differs
+    handles = {}
     for ax, scenario in zip(axes[0], scenarios, strict=True):
         missing = []
         for r in (r for r in rows if r.scenario == scenario):
@@ -198,13 +198,13 @@ def safety_efficiency(rows, where: str):
                 missing.append(r.label)
                 continue
             i = labels.index(r.label)
-            ax.errorbar(
+            handles[r.label] = ax.errorbar(
                 x,
                 y,
                 xerr=_half_widths(x, r.mean_time_to_goal_s_ci),
                 yerr=_half_widths(y, r.collision_rate_ci),
                 fmt=markers[i % len(markers)],
-                color=colours[i],
+                color=plt.cm.tab10(i % 10),
                 capsize=3,
                 label=r.label,
             )
@@ -213,7 +213,14 @@ def safety_efficiency(rows, where: str):
         ax.set_ylabel("collision rate")
         none = f"\nno success: {', '.join(missing)}" if missing else ""
         ax.set_title(f"{scenario}{none}", fontsize=10)
-        ax.legend(fontsize=7)
+    shown = [label for label in labels if label in handles]
+    axes[0][-1].legend(
+        [handles[label] for label in shown],
+        shown,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        fontsize=8,
+    )  # one legend for every panel, beside the last
     fig.suptitle(
         f"Ours: safety against efficiency, {where} (95 % Wilson and Student-t)"
     )
