@@ -21,6 +21,9 @@ from repro.reproduce import paper_cells
 from repro.reproduce.table import ResultRow
 
 HEADWAY_M = 10.0
+TIME_TO_GOAL_S = 10.0
+MEASURES = (8.0, (7.5, 8.5), 0.8, 0, 0.0, (0.0, 0.3), 3.0, 2.0)
+"""`CellResult`'s efficiency and surrogate-safety fields, for cells built by hand."""
 
 
 def row(cell, n: int, collision_rate: float, success_rate: float, **extra) -> ResultRow:
@@ -49,8 +52,17 @@ def row(cell, n: int, collision_rate: float, success_rate: float, **extra) -> Re
         traffic_collisions=0,
         iv_collision_rate=collisions / n,
         traffic_collision_rate=0.0,
+        mean_time_to_goal_s=TIME_TO_GOAL_S,
+        mean_time_to_goal_s_ci=(TIME_TO_GOAL_S - 0.5, TIME_TO_GOAL_S + 0.5),
+        mean_progress_ratio=0.8,
+        unnecessary_yields=0,
+        unnecessary_yield_rate=0.0,
+        unnecessary_yield_rate_ci=wilson_interval(0, n),
+        median_min_ttc_s=3.0,
+        median_pet_s=2.0,
     )
     fields = {f.name: getattr(result, f.name) for f in dataclasses.fields(CellResult)}
+    fields.update({k: extra.pop(k) for k in list(extra) if k in fields})
     values = dict(
         label=cell.label,
         section=cell.section,

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
-from synthetic import synthetic_rows
+from synthetic import MEASURES, synthetic_rows
 
 from repro import table as tables
 from repro.engine.episode import EpisodeResult
@@ -27,7 +27,7 @@ def result(scenario: str, method: str, collisions: int, n: int) -> CellResult:
         scenario, method, "uniform", n, 0, collisions, n - collisions, 0,
         collisions / n, wilson_interval(collisions, n),
         (n - collisions) / n, wilson_interval(n - collisions, n), 10.0,
-        collisions, 0, collisions / n, 0.0,
+        collisions, 0, collisions / n, 0.0, *MEASURES,
     )  # fmt: skip
 
 
@@ -182,7 +182,8 @@ def episode_row(method: str, episode: int, collided: int) -> EpisodeResult:
     return EpisodeResult(
         "merging", method, "uniform", episode, episode, 0, 0, 0.25, 0.25, 0.25,
         0.25, "", 1, "collision" if collided else "success", "iv" if collided else "",
-        False, 10.0, 5.0, 160.0, 15.0, 200.0, 16.0, 0.0,
+        False, 10.0, 5.0, 5.0 if not collided else float("nan"), 1.0, False,
+        float("inf"), float("nan"), 160.0, 15.0, 200.0, 16.0, 0.0,
     )  # fmt: skip
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from synthetic import MEASURES
+
 from repro import paper
 from repro.engine.episode import EpisodeResult
 from repro.metrics import CellResult
@@ -15,7 +17,7 @@ def _row(preset, scenario, method, collisions, successes, n=400, equilibria=200)
     result = CellResult(
         scenario, method, "uniform", n, 0, collisions, successes,
         n - collisions - successes, collisions / n, (0.0, 1.0), successes / n,
-        (0.0, 1.0), 10.0, collisions, 0, collisions / n, 0.0,
+        (0.0, 1.0), 10.0, collisions, 0, collisions / n, 0.0, *MEASURES,
     )  # fmt: skip
     section = "paper" if (scenario, method) in paper.RESULTS else "ablation"
     members = [_episode(scenario, method, i, i < equilibria) for i in range(n)]
@@ -28,7 +30,7 @@ def _episode(scenario, method, i, on_equilibrium):
     return EpisodeResult(
         scenario, method, "uniform", i, i, 0, int(on_equilibrium),
         *([float("nan")] * 4), "", 1, "success", "", False, 10.0, 5.0,
-        0.0, 10.0, 0.0, 10.0, 0.0,
+        5.0, 1.0, False, float("inf"), 2.0, 0.0, 10.0, 0.0, 10.0, 0.0,
     )  # fmt: skip
 
 
