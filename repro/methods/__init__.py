@@ -81,6 +81,14 @@ def shipped_policies() -> list[str]:
     return list(SHIPPED)
 
 
+def drives(name: str, scenario: str) -> bool:
+    """Whether the method `name` can play the EV in `scenario`: every method
+    can, but a trained policy only where its file has a network."""
+    if not is_trained(name):
+        return True
+    return scenario in get_method(name).networks
+
+
 def is_learned(name: str) -> bool:
     """Whether the method `name` is a trained policy (by its name, or its
     traits); never raises, like `calibrates`."""

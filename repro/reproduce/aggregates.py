@@ -3,9 +3,9 @@
 `task_outcomes` and `write_aggregates` take the robustness section's `Results`
 (its points are the tasks) and write `aggregates.csv` and its figure.
 
-A task is one scenario x preset x loop cell of the robustness section; each
-method has its episodes there (`TaskOutcomes`). Two pure functions summarise
-them across tasks:
+A task is one scenario x arm (preset x loop x safety layer) of the robustness
+section; each method has its episodes there (`TaskOutcomes`). Two pure
+functions summarise them across tasks:
 
 - `probability_of_improvement`: for every ordered pair of methods (X, Y), the
   average over tasks of P(X's episode is better than Y's) + P(tie) / 2 (the
@@ -39,7 +39,7 @@ import numpy as np
 from scipy import stats as scipy_stats
 
 from repro.experiments.results import Results
-from repro.reproduce.cells import PRESETS, robustness_point
+from repro.reproduce.cells import ARMS
 from repro.rundir import files
 
 TARGET = "qg-g4"  # the method compared with every other across tasks
@@ -53,7 +53,7 @@ SEED = 20211
 
 @dataclass(frozen=True)
 class TaskOutcomes:
-    """One method's episodes in one task (scenario x preset x loop cell).
+    """One method's episodes in one task (scenario x preset x loop x safety layer).
 
     `collided[i]`: episode i ended in a collision; `time_to_goal_s[i]`: its
     time to goal in seconds, NaN where it did not succeed.
@@ -65,6 +65,7 @@ class TaskOutcomes:
     method: str
     collided: tuple[bool, ...]
     time_to_goal_s: tuple[float, ...]
+    safety: str = "off"  # the arm's safety layer
 
     def __post_init__(self) -> None:
         if not self.collided:
@@ -73,8 +74,8 @@ class TaskOutcomes:
             raise ValueError(f"{self.task} {self.method}: one time per episode")
 
     @property
-    def task(self) -> tuple[str, str, str]:
-        return (self.scenario, self.preset, self.loop)
+    def task(self) -> tuple[str, str, str, str]:
+        return (self.scenario, self.preset, self.loop, self.safety)
 
     def scores(self, metric: str) -> np.ndarray:
         """Higher is better: 1 - collided, or minus the time (failures -inf)."""
@@ -153,27 +154,26 @@ def probability_of_improvement(
     confidence: float = CONFIDENCE,
     target: str | None = None,
 ) -> list[Improvement]:
-    """Every ordered pair of methods present in every task, over the tasks
-    (with `target`: only the pairs (target, Y) and (Y, target))."""
+    """Every ordered pair of methods, over the tasks both ran in (a trained
+    policy runs only where it has a network; with `target`: only the pairs
+    (target, Y) and (Y, target))."""
     tasks = _by_task(outcomes)
-    methods = [
-        m
-        for m in dict.fromkeys(o.method for o in outcomes)
-        if all(m in by for by in tasks.values())
-    ]
+    methods = list(dict.fromkeys(o.method for o in outcomes))
     found = []
     for x in methods:
         for y in methods:
             if x == y or (target is not None and target not in (x, y)):
                 continue
-            pairs = [(by[x].scores(metric), by[y].scores(metric))
-                     for by in tasks.values()]  # fmt: skip
+            shared = [by for by in tasks.values() if x in by and y in by]
+            if not shared:
+                continue
+            pairs = [(by[x].scores(metric), by[y].scores(metric)) for by in shared]
             point = float(np.mean([_mann_whitney(a, b) for a, b in pairs]))
             rng = np.random.default_rng(seed)
             boot = np.mean([_resampled(a, b, rng, resamples) for a, b in pairs], axis=0)
             tail = (1 - confidence) / 2
             low, high = (float(v) for v in np.quantile(boot, [tail, 1 - tail]))
-            found.append(Improvement(metric, x, y, len(tasks), point, low, high))
+            found.append(Improvement(metric, x, y, len(shared), point, low, high))
     return found
 
 
@@ -244,27 +244,25 @@ def figure(improvements: list[Improvement], profiles: list[Profile]):
 
 
 def task_outcomes(results: Results) -> list[TaskOutcomes]:
-    """Each compared method's episodes per task (scenario x preset x the
-    preset's decision loop), for the aggregates across tasks: a success's
-    `time_to_goal_s`, NaN for the others."""
+    """Each compared method's episodes per task (scenario x arm), for the
+    aggregates across tasks: a success's `time_to_goal_s`, NaN for the others."""
     found = []
-    for preset in PRESETS:
-        point = robustness_point(preset)
-        loop = results.experiment.point(point).config.protocol.decision
-        for cell in results.compared(point):
-            rows = results.rows(point, cell.key)
+    for arm in ARMS:
+        for cell in results.compared(arm.point):
+            rows = results.rows(arm.point, cell.key)
             if rows:
                 found.append(
                     TaskOutcomes(
                         cell.scenario,
-                        preset,
-                        loop,
+                        arm.preset,
+                        arm.loop,
                         cell.method,
                         tuple(r.outcome == "collision" for r in rows),
                         tuple(
                             r.time_to_goal_s if r.outcome == "success" else math.nan
                             for r in rows
                         ),
+                        arm.safety,
                     )
                 )
     return found

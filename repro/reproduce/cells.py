@@ -7,15 +7,16 @@ every paper method and the ablations in a section of their own.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 from repro import paper
-from repro.config import SCENARIOS, load_config
+from repro.config import SCENARIOS, RunConfig, load_config
 from repro.experiments.calibration import calibration_cells
 from repro.experiments.experiment import Cell as ExperimentCell
 from repro.experiments.experiment import Point, grid_cells
+from repro.methods import drives, shipped_policies
 from repro.methods import methods as registered_methods
-from repro.methods import shipped_policies
 
 ABLATIONS = (("qg-g4-blind", "uniform"), ("cg-ms", "mixed"))
 """(method, IV policy) cells run in every scenario beside the paper's rows."""
@@ -85,17 +86,71 @@ def all_cells() -> list[Cell]:
     return paper_cells() + beyond_cells()
 
 
+@dataclass(frozen=True)
+class Arm:
+    """One arm of the robustness factorial: an uncertainty preset, the decision
+    loop every method runs in (`protocol.decision`) and the shared safety layer
+    (`safety.surrogate`), all held fixed across the arm's methods."""
+
+    preset: str
+    loop: str  # one of LOOPS
+    safety: str  # one of SAFETY_LAYERS
+
+    @property
+    def point(self) -> str:
+        """The point (and directory) of the arm's episodes."""
+        return f"{robustness_point(self.preset)}/{self.loop}-safety-{self.safety}"
+
+    @property
+    def label(self) -> str:
+        return f"{self.preset}, loop {self.loop}, safety layer {self.safety}"
+
+    @property
+    def slug(self) -> str:
+        """The arm in a file name."""
+        return f"{self.preset}_{self.loop}-safety-{self.safety}"
+
+    def config(self, preset_config: RunConfig) -> RunConfig:
+        """The preset's config with the arm's loop and safety layer."""
+        return dataclasses.replace(
+            preset_config,
+            protocol=dataclasses.replace(preset_config.protocol, decision=self.loop),
+            safety=dataclasses.replace(preset_config.safety, surrogate=self.safety),
+        )
+
+
+LOOPS = ("once", "receding")
+"""The factorial's decision loops (docs/protocol.md, "The decision loop")."""
+SAFETY_LAYERS = ("off", "ttc")
+"""The factorial's safety layers: none, and the TTC veto (docs/protocol.md)."""
+ARMS = tuple(
+    Arm(preset, loop, safety)
+    for preset in PRESETS
+    for loop in LOOPS
+    for safety in SAFETY_LAYERS
+)
+"""Method x loop x safety layer x preset: every arm of the robustness section."""
+
+
 def robustness_point(preset: str) -> str:
-    """The point (and directory) of an uncertainty preset's episodes."""
+    """The point (and directory) of a preset's calibration; its arms lie below."""
     return f"robustness/{preset}"
 
 
 def robustness_points(config_path) -> list[Point]:
-    """One point per preset, laid over the run's config; not recorded."""
-    return [
-        Point(robustness_point(p), load_config(config_path, p), recorded=False)
-        for p in PRESETS
-    ]
+    """Per preset, its calibration's point (the preset as it is: forced actions
+    decide the same in either loop, and no safety layer vetoes them), then one
+    point per arm; none recorded."""
+    points = []
+    for preset in PRESETS:
+        config = load_config(config_path, preset)
+        points.append(Point(robustness_point(preset), config, recorded=False))
+        points += [
+            Point(arm.point, arm.config(config), recorded=False)
+            for arm in ARMS
+            if arm.preset == preset
+        ]
+    return points
 
 
 def robustness_methods() -> list[str]:
@@ -105,14 +160,17 @@ def robustness_methods() -> list[str]:
 
 
 def robustness_cells(episodes: int, calibration_episodes: int) -> list[ExperimentCell]:
-    """Every method against the 50/50 IV in each paper scenario, and the
-    calibration of those scenarios, under each preset."""
-    scenarios = list(paper.SCENARIO_METHODS)
+    """Every method against the 50/50 IV in every scenario it drives, per arm,
+    and the calibration of every scenario, per preset."""
     cells: list[ExperimentCell] = []
     for preset in PRESETS:
-        point = robustness_point(preset)
-        cells += grid_cells(
-            scenarios, robustness_methods(), [paper.IV_POLICY], episodes, point
+        cells += calibration_cells(
+            SCENARIOS, calibration_episodes, robustness_point(preset)
         )
-        cells += calibration_cells(scenarios, calibration_episodes, point)
+    for arm in ARMS:
+        for scenario in SCENARIOS:
+            methods = [m for m in robustness_methods() if drives(m, scenario)]
+            cells += grid_cells(
+                [scenario], methods, [paper.IV_POLICY], episodes, arm.point
+            )
     return cells

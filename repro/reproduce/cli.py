@@ -14,7 +14,7 @@ FULL_EPISODES = 1000  # per cell: 95 % Wilson half-width <= 3.1 points at any ra
 FULL_CALIBRATION_EPISODES = 500  # per forced joint action and scenario
 QUICK_EPISODES = 50
 QUICK_CALIBRATION_EPISODES = 20
-ROBUST_FULL = 400  # per cell and uncertainty preset (robustness section)
+ROBUST_FULL = 200  # per cell and arm of the robustness section: half-width <= 6.9 pt
 ROBUST_QUICK = 20
 
 
@@ -38,7 +38,7 @@ class Settings:
     workers: int | None = None
     sweeps_dir: str = "sweeps_out"
     protocol: str | None = None  # preset of the main grid (None: the paper's)
-    robustness_episodes: int = 0  # per cell and uncertainty preset (0: no section)
+    robustness_episodes: int = 0  # per cell and arm (0: no section)
 
     @property
     def out(self) -> Path:

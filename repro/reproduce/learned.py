@@ -1,12 +1,13 @@
-"""The learned policies beside QG-G4 and the baselines, per robustness preset.
+"""The learned policies beside QG-G4 and the baselines, per robustness arm.
 
 A learned method (`Traits.learned`: `learned`, or a `policy:PATH` in a run)
 stays out of the paper's ranking tests, which keep to the methods the paper's
 claims are about. Here it is compared, in each scenario and preset, with
 QG-G4 and every baseline on CR (lower is better) and SR (higher is better):
 one-sided Fisher exact tests each way with the Newcombe interval of the
-difference (`claims.ranktest.rank_test`'s comparisons), unadjusted, and a
-preset other than the one it was trained on is marked out of distribution.
+difference (`claims.ranktest.rank_test`'s comparisons), unadjusted, in the
+same arm (`cells.Arm`), and a preset other than the one it was trained on is
+marked out of distribution.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 
 from baselines import baseline_policies
 from repro.methods import get_method, is_learned
+from repro.reproduce.cells import Arm
 from repro.reproduce.claims.ranktest import Comparison, rank_test
 from repro.reproduce.claims.stats import ALPHA, Count
 from repro.reproduce.table import pct
@@ -29,14 +31,18 @@ NOTE = (
 
 @dataclass(frozen=True)
 class LearnedComparison:
-    """One learned method in one scenario under one preset."""
+    """One learned method in one scenario in one arm."""
 
-    preset: str
+    arm: Arm
     scenario: str
     method: str
     trained_on: str  # the preset it was trained on
     collision: tuple[Comparison, ...]
     success: tuple[Comparison, ...]
+
+    @property
+    def preset(self) -> str:
+        return self.arm.preset
 
     @property
     def distribution(self) -> str:
@@ -77,11 +83,11 @@ def comparisons(rows: list, target: str) -> list[LearnedComparison]:
     found = []
     for method in learned:
         trained_on = get_method(method).params().get("trained_on", {})
-        for preset, scenario in dict.fromkeys((r.preset, r.row.scenario) for r in rows):
+        for arm, scenario in dict.fromkeys((r.arm, r.row.scenario) for r in rows):
             cell = {
                 r.row.method: r.row
                 for r in rows
-                if (r.preset, r.row.scenario) == (preset, scenario)
+                if (r.arm, r.row.scenario) == (arm, scenario)
             }
             if method not in cell:
                 continue
@@ -97,7 +103,7 @@ def comparisons(rows: list, target: str) -> list[LearnedComparison]:
                 tests.append(ranking.comparisons)
             found.append(
                 LearnedComparison(
-                    preset,
+                    arm,
                     scenario,
                     method,
                     str(trained_on.get("protocol", "unknown")),

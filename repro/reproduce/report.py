@@ -7,6 +7,7 @@ import html
 from pathlib import Path
 
 from repro.reproduce import learned, robustness
+from repro.reproduce.cells import ARMS
 from repro.reproduce.claims import Claim, counts, decoherence, power_banner
 from repro.reproduce.cli import Settings
 from repro.reproduce.robustness import RobustnessRow
@@ -143,28 +144,33 @@ def _difference(d) -> str:
 
 
 def robustness_section(robust: list[RobustnessRow]) -> list[str]:
-    """HTML for the robustness section: each preset's table and ranking claims."""
+    """HTML for the robustness section: what QG-G4 adds arm by arm, then each
+    arm's table and ranking claims."""
     parts = [
-        "<h2>Robustness under uncertainty</h2><p>Every method under the "
-        "uncertainty presets, with the ranking claims tested per preset "
-        "(the figures fig_robustness, fig_safety_efficiency_&lt;preset&gt; and "
-        "fig_calibration_&lt;preset&gt; above).</p>"
+        "<h2>Robustness under uncertainty</h2><p>Every method in every arm of "
+        "the factorial (uncertainty preset x decision loop x safety layer), with "
+        "the ranking claims tested per arm (the figures fig_robustness, "
+        "fig_safety_efficiency_&lt;arm&gt; and fig_calibration_&lt;preset&gt; "
+        "above).</p>"
     ]
     found = robustness.rankings(robust)
     compared = learned.comparisons(robust, robustness.TARGET)
-    for preset in robustness.PRESETS:
-        parts.append(f"<h3>Preset <code>{html.escape(preset)}</code></h3>")
-        rows = [robustness.table_cells(r.row) for r in robust if r.preset == preset]
+    parts.append("<h3>What QG-G4 adds</h3>")
+    parts.append(f"<p>{html.escape(robustness.ADDED_NOTE)}</p>")
+    parts.append(_plain_table(robustness.ADDED_HEAD, robustness.added(found)))
+    for arm in ARMS:
+        parts.append(f"<h3>{html.escape(arm.label)}</h3>")
+        rows = [robustness.table_cells(r.row) for r in robust if r.arm == arm]
         parts.append(_plain_table(robustness.HEAD, rows))
         parts.append(f"<p>{html.escape(robustness.RANKING_NOTE)}</p><ul>")
         parts += [
             f"<li>{html.escape(scenario)}: <b>{html.escape(ranking.status)}</b>: "
             f"{html.escape(ranking.describe())}</li>"
-            for p, scenario, ranking in found
-            if p == preset
+            for a, scenario, ranking in found
+            if a == arm
         ]
         parts.append("</ul>")
-        mine = [c.describe() for c in compared if c.preset == preset]
+        mine = [c.describe() for c in compared if c.arm == arm]
         if mine:
             parts.append(f"<p>{html.escape(learned.NOTE)}</p><ul>")
             parts += [f"<li>{html.escape(text)}</li>" for text in mine]

@@ -1,16 +1,17 @@
-"""The robustness section: every method under the uncertainty presets, ranked by test.
+"""The robustness section: a factorial of method x loop x safety layer x preset.
 
-For each preset in `cells.PRESETS` (docs/protocol.md, "Protocols under
-uncertainty"), every method registered when the run started runs in every
-scenario the paper evaluates against the 50/50 IV, beside that preset's
-forced-action calibration (the points of `cells.robustness_points`). The
-ranking claims of the paper (QG-G4 the lowest CR, the highest SR, on an
-equilibrium most often) are tested per preset with `claims.ranktest.rank_test`
-(one-sided Fisher exact against each competitor), and under
-`paper-calibrated`, fitted to QG-G4's merging row only, every other paper row
-is an out-of-sample check.
+For each arm of `cells.ARMS` (an uncertainty preset of docs/protocol.md,
+"Protocols under uncertainty", with the decision loop and the safety layer
+held fixed for every method), every method registered when the run started
+runs in every scenario it drives against the 50/50 IV; each preset's
+forced-action calibration runs once beside its arms (the points of
+`cells.robustness_points`). The ranking claims of the paper (QG-G4 the lowest
+CR, the highest SR, on an equilibrium most often) are tested per arm and
+scenario with `claims.ranktest.rank_test` (one-sided Fisher exact against each
+competitor in the same arm), and under `paper-calibrated`, fitted to QG-G4's
+merging row only, every other paper row is an out-of-sample check.
 Outputs: `robustness.csv`, `robustness.md`, `figures/fig_robustness.png`,
-`figures/fig_safety_efficiency_<preset>.png` (CR against time to goal) and
+`figures/fig_safety_efficiency_<arm>.png` (CR against time to goal) and
 `figures/fig_calibration_<preset>.png`.
 """
 
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,9 +27,9 @@ from repro import paper
 from repro.experiments.results import Results
 from repro.methods import is_learned
 from repro.reproduce import learned
-from repro.reproduce.cells import PRESETS, Cell, robustness_point
+from repro.reproduce.cells import ARMS, PRESETS, Arm, Cell, robustness_point
 from repro.reproduce.claims.ranktest import holm_rankings, rank_test
-from repro.reproduce.claims.stats import Count
+from repro.reproduce.claims.stats import ALPHA, Count
 from repro.reproduce.table import (
     MEASURE_FIELDS,
     ResultRow,
@@ -38,51 +40,55 @@ from repro.reproduce.table import (
 )
 from repro.rundir import files
 
-FULL_EPISODES = 400  # per cell and preset: Wilson half-width <= 4.9 points
-QUICK_EPISODES = 20
 TARGET = "qg-g4"
+ADDED_OVER = ("cg-epd", "cg-ms", "qg-g4-blind", "idm", "mobil", "cor-mp")
+"""The methods QG-G4's CR is set against, arm by arm, in "what QG-G4 adds"."""
 
 
 @dataclass(frozen=True)
 class RobustnessRow:
-    """One method in one scenario under one preset: its results-table row
-    (beside the paper's, where the paper has one)."""
+    """One method in one scenario in one arm: its results-table row (beside the
+    paper's, where the paper has one)."""
 
-    preset: str
+    arm: Arm
     row: ResultRow
+
+    @property
+    def preset(self) -> str:
+        return self.arm.preset
 
 
 def robustness_rows(results: Results) -> list[RobustnessRow]:
-    """Every non-calibration cell of every preset's point, in the grid's order."""
+    """Every compared cell of every arm, in the grid's order; each read with its
+    preset's calibration."""
     found = []
-    for preset in PRESETS:
-        point = robustness_point(preset)
-        calibration = results.calibration(point)
-        for cell in results.compared(point):
+    for arm in ARMS:
+        calibration = results.calibration(robustness_point(arm.preset))
+        for cell in results.compared(arm.point):
             section = (
                 "paper" if (cell.scenario, cell.method) in paper.RESULTS else "ablation"
             )
             table_cell = Cell(cell.scenario, cell.method, cell.iv_policy, section)
             row = result_row(
                 table_cell,
-                results.result(point, cell.key),
-                results.rows(point, cell.key),
+                results.result(arm.point, cell.key),
+                results.rows(arm.point, cell.key),
                 calibration,
             )
-            found.append(RobustnessRow(preset, row))
+            found.append(RobustnessRow(arm, row))
     return found
 
 
-def rankings(rows: list[RobustnessRow]) -> list[tuple[str, str, object]]:
-    """(preset, scenario, Ranking) for CR lowest, SR highest, equilibrium most
+def rankings(rows: list[RobustnessRow]) -> list[tuple[Arm, str, object]]:
+    """(arm, scenario, Ranking) for CR lowest, SR highest, equilibrium most
     often, among the methods that are not learned (`repro.reproduce.learned`)."""
     found = []
-    for preset in PRESETS:
-        for scenario in paper.SCENARIO_METHODS:
+    for arm in ARMS:
+        for scenario in dict.fromkeys(r.row.scenario for r in rows):
             cell = [
                 r.row
                 for r in rows
-                if (r.preset, r.row.scenario) == (preset, scenario)
+                if (r.arm, r.row.scenario) == (arm, scenario)
                 and not is_learned(r.row.method)
             ]
             if not any(r.method == TARGET for r in cell):
@@ -100,7 +106,7 @@ def rankings(rows: list[RobustnessRow]) -> list[tuple[str, str, object]]:
                     "CR",
                     True,
                     {r.method: Count(r.collisions, r.episodes) for r in cell},
-                    effects,
+                    effects or None,
                 ),
                 (
                     "SR",
@@ -119,25 +125,52 @@ def rankings(rows: list[RobustnessRow]) -> list[tuple[str, str, object]]:
                 ranking = rank_test(
                     TARGET, counts, lower=lower, quantity=quantity, effects=effect
                 )
-                found.append((preset, scenario, ranking))
+                found.append((arm, scenario, ranking))
     return _holm(found)
 
 
-def _holm(found: list[tuple[str, str, object]]) -> list[tuple[str, str, object]]:
-    """The rankings Holm-adjusted within their preset (the family each status
-    reads), then across every preset together (Holm 1979)."""
+def _holm(found: list[tuple[Arm, str, object]]) -> list[tuple[Arm, str, object]]:
+    """The rankings Holm-adjusted within their arm (the family each status
+    reads), then across every arm together (Holm 1979)."""
     within = []
-    for preset in PRESETS:
-        members = [f for f in found if f[0] == preset]
-        family = f"ranking tests, preset {preset}"
+    for arm in ARMS:
+        members = [f for f in found if f[0] == arm]
+        family = f"ranking tests, {arm.label}"
         adjusted = holm_rankings([r for _, _, r in members], family)
-        within += [(p, s, r) for (p, s, _), r in zip(members, adjusted, strict=True)]
-    across = holm_rankings([r for _, _, r in within], "ranking tests, all presets")
-    return [(p, s, r) for (p, s, _), r in zip(within, across, strict=True)]
+        within += [(a, s, r) for (a, s, _), r in zip(members, adjusted, strict=True)]
+    across = holm_rankings([r for _, _, r in within], "ranking tests, all arms")
+    return [(a, s, r) for (a, s, _), r in zip(within, across, strict=True)]
+
+
+def added(found: list[tuple[Arm, str, object]]) -> list[list[str]]:
+    """What QG-G4 adds with the rest held fixed: per arm and scenario, QG-G4's
+    CR minus each of `ADDED_OVER`'s in the same arm, in points with the 95 %
+    Newcombe interval, and the unadjusted one-sided Fisher verdict (table rows
+    under `ADDED_HEAD`)."""
+    lines = []
+    for arm, scenario, ranking in found:
+        if ranking.quantity != "CR":
+            continue
+        by = {c.competitor: c for c in ranking.comparisons}
+        cells = [_added(by[m]) if m in by else "-" for m in ADDED_OVER]
+        lines.append([arm.label, scenario, *cells])
+    return lines
+
+
+ADDED_HEAD = ("arm", "scenario", *(f"vs {m}" for m in ADDED_OVER))
+
+
+def _added(c) -> str:
+    d = c.difference
+    word = "lower" if c.p_value < ALPHA else "higher" if c.p_reverse < ALPHA else "~"
+    if d.difference is None:
+        return word
+    return f"{100 * d.difference:+.1f} [{100 * d.low:+.1f}, {100 * d.high:+.1f}] {word}"
 
 
 CSV_FIELDS = (
-    "preset", "scenario", "method", "episodes", "collision_rate", "collision_rate_low",
+    "preset", "loop", "safety", "scenario", "method", "episodes", "collision_rate",
+    "collision_rate_low",
     "collision_rate_high", "paper_collision_rate", "iv_collision_rate",
     "traffic_collision_rate", "success_rate", "success_rate_low",
     "success_rate_high", "paper_success_rate", "mean_headway_m", "equilibria",
@@ -152,10 +185,17 @@ HEAD = (
     "SR [95% CI]", "SR paper", "HD m", "on an equilibrium", *MEASURE_HEAD,
 )  # fmt: skip
 RANKING_NOTE = (
-    "Ranking claims (one-sided Fisher exact against each competitor, 5 %, with "
-    "the Newcombe interval of each difference; the status reads the p-value "
-    "Holm-adjusted within the preset, and the p-value adjusted across every "
-    "preset follows; a tie is not a win):"
+    "Ranking claims (one-sided Fisher exact against each competitor in the same "
+    "arm, 5 %, with the Newcombe interval of each difference; the status reads "
+    "the p-value Holm-adjusted within the arm, and the p-value adjusted across "
+    "every arm follows; a tie is not a win):"
+)
+ADDED_NOTE = (
+    "What QG-G4 adds with the loop, the safety layer and the preset held fixed: "
+    "its CR minus each method's in the same arm and scenario, in points with the "
+    "95 % Newcombe interval; 'lower' or 'higher' where a one-sided Fisher exact "
+    "test finds it at 5 % (unadjusted; the ranking claims above carry the Holm "
+    "correction), '~' otherwise."
 )
 NOTE = (
     "CR IV and CR traffic: the collisions with the IV and with background "
@@ -202,8 +242,8 @@ def measure_cells(r: ResultRow) -> list[str]:
 
 
 def write_tables(rows: list[RobustnessRow], results: Results, out: Path) -> list:
-    """robustness.csv, robustness.md (with the ranking tests) and each preset's
-    calibration.json; return the rankings."""
+    """robustness.csv, robustness.md (with the ranking tests and what QG-G4
+    adds) and each preset's calibration.json; return the rankings."""
     for preset in PRESETS:
         point = robustness_point(preset)
         calibration = results.calibration(point)
@@ -212,11 +252,12 @@ def write_tables(rows: list[RobustnessRow], results: Results, out: Path) -> list
     writer = csv.writer(stream)
     writer.writerow(CSV_FIELDS)
     for robust in rows:
-        r = robust.row
+        r, arm = robust.row, robust.arm
         writer.writerow(
             [
-                robust.preset, r.scenario, r.method, r.episodes, r.collision_rate,
-                *r.collision_rate_ci, _blank(r.paper_value("collision_rate")),
+                arm.preset, arm.loop, arm.safety, r.scenario, r.method, r.episodes,
+                r.collision_rate, *r.collision_rate_ci,
+                _blank(r.paper_value("collision_rate")),
                 r.iv_collision_rate, r.traffic_collision_rate,
                 r.success_rate, *r.success_rate_ci,
                 _blank(r.paper_value("success_rate")), r.mean_headway_m,
@@ -227,28 +268,40 @@ def write_tables(rows: list[RobustnessRow], results: Results, out: Path) -> list
     found = rankings(rows)
     compared = learned.comparisons(rows, TARGET)
     lines = ["# Robustness: every method under uncertainty", ""]
+    lines += [
+        "## What QG-G4 adds",
+        "",
+        ADDED_NOTE,
+        "",
+        "| " + " | ".join(ADDED_HEAD) + " |",
+        "|" + "---|" * len(ADDED_HEAD),
+        *("| " + " | ".join(cells) + " |" for cells in added(found)),
+        "",
+    ]
     for preset in PRESETS:
-        lines += [
-            f"## Preset `{preset}`",
-            "",
-            "| " + " | ".join(HEAD) + " |",
-            "|" + "---|" * len(HEAD),
-        ]
-        lines += [
-            "| " + " | ".join(table_cells(r.row)) + " |"
-            for r in rows
-            if r.preset == preset
-        ]
-        lines += ["", RANKING_NOTE, ""]
-        lines += [
-            f"- {scenario}: **{ranking.status}**: {ranking.describe()}"
-            for p, scenario, ranking in found
-            if p == preset
-        ]
-        mine = [c.describe() for c in compared if c.preset == preset]
-        if mine:
-            lines += ["", learned.NOTE, "", *(f"- {text}" for text in mine)]
-        lines.append("")
+        lines += [f"## Preset `{preset}`", ""]
+        for arm in (a for a in ARMS if a.preset == preset):
+            lines += [
+                f"### Loop `{arm.loop}`, safety layer `{arm.safety}`",
+                "",
+                "| " + " | ".join(HEAD) + " |",
+                "|" + "---|" * len(HEAD),
+            ]
+            lines += [
+                "| " + " | ".join(table_cells(r.row)) + " |"
+                for r in rows
+                if r.arm == arm
+            ]
+            lines += ["", RANKING_NOTE, ""]
+            lines += [
+                f"- {scenario}: **{ranking.status}**: {ranking.describe()}"
+                for a, scenario, ranking in found
+                if a == arm
+            ]
+            mine = [c.describe() for c in compared if c.arm == arm]
+            if mine:
+                lines += ["", learned.NOTE, "", *(f"- {text}" for text in mine)]
+            lines.append("")
     lines += [NOTE, ""]
     files.write_text(out / "robustness.md", "\n".join(lines))
     return found
@@ -265,27 +318,39 @@ def _paper(row: ResultRow, name: str) -> str:
 
 
 def write_figures(rows: list[RobustnessRow], results: Results, out: Path) -> list[Path]:
-    """CR per method per preset with intervals, and each preset's calibration."""
+    """CR per method in every arm with intervals (a panel per scenario and
+    preset), CR against time to goal per arm, and each preset's calibration."""
     import matplotlib.pyplot as plt
     import numpy as np
 
     from repro.reproduce import figures
 
-    scenarios = list(paper.SCENARIO_METHODS)
+    scenarios = list(dict.fromkeys(r.row.scenario for r in rows))
     names = list(dict.fromkeys(r.row.method for r in rows))
-    fig, axes = plt.subplots(len(scenarios), 1, figsize=(13, 4.5 * len(scenarios)))
-    width = 0.8 / len(PRESETS)
-    for ax, scenario in zip(np.atleast_1d(axes), scenarios, strict=True):
-        for k, preset in enumerate(PRESETS):
+    fig, axes = plt.subplots(
+        len(scenarios),
+        len(PRESETS),
+        figsize=(9 * len(PRESETS), 4.5 * len(scenarios)),
+        squeeze=False,
+    )
+    for (i, scenario), (j, preset) in itertools.product(
+        enumerate(scenarios), enumerate(PRESETS)
+    ):
+        ax = axes[i, j]
+        arms = [a for a in ARMS if a.preset == preset]
+        width = 0.8 / len(arms)
+        for k, arm in enumerate(arms):
             by = {
                 r.row.method: r.row
                 for r in rows
-                if (r.preset, r.row.scenario) == (preset, scenario)
+                if (r.arm, r.row.scenario) == (arm, scenario)
             }
-            x = np.arange(len(names)) + (k - (len(PRESETS) - 1) / 2) * width
-            cr = np.array([by[m].collision_rate for m in names])
-            ci = np.array([by[m].collision_rate_ci for m in names])
-            ax.bar(x, cr, width, label=preset, alpha=0.8)
+            x = np.arange(len(names)) + (k - (len(arms) - 1) / 2) * width
+            nan = (np.nan, np.nan)
+            cr = np.array([by[m].collision_rate if m in by else np.nan for m in names])
+            ci = np.array([by[m].collision_rate_ci if m in by else nan for m in names])
+            label = f"{arm.loop}, safety {arm.safety}"
+            ax.bar(x, cr, width, label=label, alpha=0.8)
             ax.errorbar(
                 x,
                 cr,
@@ -296,15 +361,19 @@ def write_figures(rows: list[RobustnessRow], results: Results, out: Path) -> lis
         ax.set_xticks(np.arange(len(names)), names, rotation=30, ha="right")
         ax.set_ylim(-0.02, 1.02)
         ax.set_ylabel("collision rate")
-        ax.set_title(f"{scenario}: CR per method under each preset (95 % Wilson)")
-        ax.legend(fontsize=8)
-    paths = [figures._save(fig, out / "figures" / "fig_robustness.png")]
-    for preset in PRESETS:
-        fig = figures.safety_efficiency(
-            [r.row for r in rows if r.preset == preset], f"preset {preset}"
+        ax.set_title(
+            f"{scenario}, preset {preset}:\nCR per method in each arm (95 % Wilson)"
         )
-        name = f"fig_safety_efficiency_{preset}.png"
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    paths = [figures._save(fig, out / "figures" / "fig_robustness.png")]
+    for arm in ARMS:
+        fig = figures.safety_efficiency(
+            [r.row for r in rows if r.arm == arm], arm.label
+        )
+        name = f"fig_safety_efficiency_{arm.slug}.png"
         paths.append(figures._save(fig, out / "figures" / name))
+    for preset in PRESETS:
         fig = figures.calibration(results.calibration(robustness_point(preset)))
         fig.suptitle(f"Calibration under preset {preset}: P(outcome | joint action)")
         paths.append(

@@ -93,3 +93,11 @@ def test_figure(tmp_path):
     fig.savefig(tmp_path / "aggregates.png")
     assert (tmp_path / "aggregates.png").stat().st_size > 1000
     assert len(fig.axes) == 3
+
+
+def test_a_pair_is_compared_over_the_tasks_both_ran_in():
+    data = synthetic({"safe": 0.05, "risky": 0.4}, tasks=4)
+    data += synthetic({"narrow": 0.05}, tasks=2)  # runs in the first two only
+    found = {(i.better, i.than): i for i in aggregates.probability_of_improvement(data)}
+    assert found[("safe", "risky")].tasks == 4
+    assert found[("narrow", "risky")].tasks == found[("safe", "narrow")].tasks == 2

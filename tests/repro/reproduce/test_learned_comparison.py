@@ -7,29 +7,30 @@ from test_robustness import _row
 
 from repro import paper
 from repro.methods import methods
-from repro.reproduce.cells import PRESETS, robustness_cells, robustness_methods
+from repro.reproduce.cells import ARMS, robustness_cells, robustness_methods
 from repro.reproduce.learned import comparisons
 from repro.reproduce.robustness import rankings
 
 
 def _rows(learned_collisions: int):
     rows = []
-    for preset in PRESETS:
+    for arm in ARMS:
         for scenario in paper.SCENARIO_METHODS:
             rows += [
-                _row(preset, scenario, "qg-g4", 20, 370, equilibria=390),
-                _row(preset, scenario, "idm", 60, 300),
-                _row(preset, scenario, "learned", learned_collisions, 390),
+                _row(arm, scenario, "qg-g4", 20, 370, equilibria=390),
+                _row(arm, scenario, "idm", 60, 300),
+                _row(arm, scenario, "learned", learned_collisions, 390),
             ]
     return rows
 
 
-def test_the_learned_policy_runs_in_every_robustness_cell():
+def test_the_learned_policy_runs_in_every_arm_where_it_has_a_network():
     assert robustness_methods() == [*methods(), "learned"]
     cells = {(c.point, c.scenario, c.method) for c in robustness_cells(5, 5)}
-    for preset in PRESETS:
+    for arm in ARMS:
         for scenario in paper.SCENARIO_METHODS:
-            assert (f"robustness/{preset}", scenario, "learned") in cells
+            assert (arm.point, scenario, "learned") in cells
+        assert (arm.point, "intersection", "learned") not in cells
 
 
 def test_a_learned_policy_does_not_move_the_paper_ranking_tests():
@@ -51,8 +52,8 @@ def test_a_learned_policy_does_not_move_the_paper_ranking_tests():
 
 def test_the_comparison_says_lower_higher_or_no_difference():
     found = comparisons(_rows(0), "qg-g4")
-    assert {(c.preset, c.scenario) for c in found} == {
-        (p, s) for p in PRESETS for s in paper.SCENARIO_METHODS
+    assert {(c.arm, c.scenario) for c in found} == {
+        (a, s) for a in ARMS for s in paper.SCENARIO_METHODS
     }
     first = next(c for c in found if c.preset == "uncertain")
     assert first.distribution == "in distribution"

@@ -25,7 +25,7 @@ from repro import cli, paper
 from repro.config import SCENARIOS
 from repro.methods import methods
 from repro.reproduce import all_cells, beyond_cells
-from repro.reproduce.cells import PRESETS, robustness_methods
+from repro.reproduce.cells import ARMS, PRESETS, beyond_scenarios, robustness_methods
 from repro.reproduce.claims import STATUSES
 from repro.reproduce.report import sweep_section
 from repro.sweeps import shipped_sweeps
@@ -41,8 +41,7 @@ FIGURES = (
     "fig_rates",
     "fig_safety_efficiency",
     "fig_robustness",
-    "fig_safety_efficiency_uncertain",
-    "fig_safety_efficiency_paper-calibrated",
+    *(f"fig_safety_efficiency_{arm.slug}" for arm in ARMS),
     "fig_calibration_uncertain",
     "fig_calibration_paper-calibrated",
     "fig_aggregates",
@@ -77,12 +76,13 @@ def _argv(tmp: Path, seed: int = 0) -> list[str]:
 
 def _episodes_in_all() -> int:
     """Every episode of the tiny reproduction: the grid, the calibration and
-    the robustness section (each preset's cells and its calibration)."""
+    the robustness section (each arm's cells, each preset's calibration)."""
     cells = len(all_cells()) * EPISODES
     calibration = 4 * len(SCENARIOS) * CALIBRATION_EPISODES
-    robust = len(PRESETS) * len(paper.SCENARIO_METHODS)
-    robust *= len(robustness_methods()) * ROBUSTNESS_EPISODES + 4 * CALIBRATION_EPISODES
-    return cells + calibration + robust
+    methods = len(robustness_methods())
+    arms = len(SCENARIOS) * methods - len(beyond_scenarios())  # learned: no network
+    calibrated = len(PRESETS) * len(SCENARIOS) * 4 * CALIBRATION_EPISODES
+    return cells + calibration + len(ARMS) * arms * ROBUSTNESS_EPISODES + calibrated
 
 
 @pytest.fixture(scope="module")
@@ -207,7 +207,7 @@ def test_the_report_renders_its_sections_as_tables_and_notes_only_what_is_there(
     page = (out / "report.html").read_text()
     assert "<pre" not in page and "|---|" not in page
     robustness = _section(page, "Robustness under uncertainty")
-    assert robustness.count("<table>") >= len(PRESETS)
+    assert robustness.count("<table>") == len(ARMS) + 1  # and what QG-G4 adds
     note = "Red: the paper's value lies outside"
     assert note in _section(page, "Results table")
     assert note not in _section(page, "Beyond the paper")
@@ -276,21 +276,27 @@ def test_another_seed_in_the_same_run_directory_is_refused(quick, capsys):
     assert "--seed: " in capsys.readouterr().err
 
 
-def test_robustness_covers_every_method_under_each_preset(quick):
+def test_robustness_covers_every_method_in_every_arm(quick):
     _, out, _ = quick
     with (out / "robustness.csv").open() as stream:
         rows = list(csv.DictReader(stream))
-    cells = {(r["preset"], r["scenario"], r["method"]) for r in rows}
+    cells = {
+        (r["preset"], r["loop"], r["safety"], r["scenario"], r["method"]) for r in rows
+    }
     expected = {
-        (p, s, m)
-        for p in PRESETS
-        for s in paper.SCENARIO_METHODS
+        (a.preset, a.loop, a.safety, s, m)
+        for a in ARMS
+        for s in SCENARIOS
         for m in robustness_methods()
+        if m != "learned" or s in paper.SCENARIO_METHODS
     }
     assert cells == expected and "learned" in robustness_methods()
     assert all(int(r["episodes"]) == ROBUSTNESS_EPISODES for r in rows)
     text = (out / "robustness.md").read_text()
     assert all(f"## Preset `{p}`" in text for p in PRESETS)
+    assert "## What QG-G4 adds" in text
+    assert all(f"| {a.label} | intersection | " in text for a in ARMS)
+    assert text.count("### Loop `receding`, safety layer `ttc`") == len(PRESETS)
     assert "one-sided Fisher exact" in text
     assert "- learned in merging, in distribution: CR " in text
     assert "- learned in roundabout, out of distribution (trained on uncertain)" in text
@@ -365,6 +371,9 @@ def test_the_aggregates_compare_qg_g4_with_every_method_across_tasks(quick):
         pairs = {(r["better"], r["than"]) for r in rows if r["metric"] == metric}
         assert pairs == {("qg-g4", m) for m in others} | {(m, "qg-g4") for m in others}
     for r in rows:
-        assert int(r["tasks"]) == len(PRESETS) * len(paper.SCENARIO_METHODS)
+        scenarios = len(
+            paper.SCENARIO_METHODS if "learned" in r.values() else SCENARIOS
+        )
+        assert int(r["tasks"]) == len(ARMS) * scenarios
         assert float(r["low"]) <= float(r["probability"]) <= float(r["high"])
     assert "probability of improvement" in (out / "report.html").read_text()
