@@ -133,7 +133,9 @@ def test_an_episode_that_keeps_killing_its_worker_is_an_error_row(
             assert same_table(pa.Table.from_pylist([row]), pa.Table.from_pylist([want]))
 
 
-def test_a_sweep_on_ray_equals_the_sweep_on_the_local_pool(tmp_path, ray_instance):
+def test_a_sweep_on_ray_equals_the_sweep_on_the_local_pool(
+    tmp_path, ray_instance, same_table
+):
     sweep = sweeps.sweep_from_dict(
         {
             "episodes": 3,
@@ -150,5 +152,5 @@ def test_a_sweep_on_ray_equals_the_sweep_on_the_local_pool(tmp_path, ray_instanc
     remote = sweeps.run_sweep(sweep, tmp_path / "ray", workers=2, backend="ray")
     assert local == remote
     ray_table = pq.read_table(tmp_path / "ray" / "sweep.parquet")
-    assert ray_table.equals(pq.read_table(tmp_path / "local" / "sweep.parquet"))
+    assert same_table(ray_table, pq.read_table(tmp_path / "local" / "sweep.parquet"))
     assert ray_table.num_rows == 2 * 2 * 3

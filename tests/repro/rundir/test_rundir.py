@@ -11,6 +11,7 @@ import stat
 import subprocess
 import sys
 
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
@@ -167,7 +168,7 @@ def test_cli_grow_keeps_every_row_and_equals_a_run_of_the_grown_size(
     kept = [
         r for r in grown.to_pylist() if r["method"] == "cg-epd" and r["episode"] < 3
     ]
-    assert kept == first.to_pylist()
+    assert same_table(pa.Table.from_pylist(kept, schema=first.schema), first)
     identity = json.loads((out / "identity.json").read_text())
     assert identity["episodes"] == 5 and set(identity["methods"]) == {"cg-epd", "idm"}
     last = json.loads((out / "manifest.json").read_text())["invocations"][-1]

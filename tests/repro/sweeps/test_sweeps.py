@@ -61,7 +61,7 @@ def test_shipped_sweeps_load_with_their_cell_counts():
     assert {c.iv_policy for c in every.cells()} == {"uniform", "mixed", "reactive"}
 
 
-def test_a_sweep_writes_one_table_with_its_parameters_and_resumes(tmp_path):
+def test_a_sweep_writes_one_table_with_its_parameters_and_resumes(tmp_path, same_table):
     sweep = sweeps.sweep_from_dict(TINY, "tiny")
     records = sweeps.run_sweep(sweep, tmp_path / "a", workers=1)
     assert len(records) == 4
@@ -94,7 +94,7 @@ def test_a_sweep_writes_one_table_with_its_parameters_and_resumes(tmp_path):
             for part in (run / "parts").iterdir():
                 part.unlink()
     assert sweeps.run_sweep(sweep, partial, workers=1, resume=True) == records
-    assert pq.read_table(partial / "sweep.parquet").equals(table)
+    assert same_table(pq.read_table(partial / "sweep.parquet"), table)
 
 
 def test_cli_sweep_reports_usage_errors_in_one_line(tmp_path, capsys):
