@@ -1,6 +1,6 @@
 """Where an episode's time goes: cProfile over a batch of episodes, in process.
 
-    python benchmarks/profile_episode.py --scenario merging --episodes 100
+    python benchmarks/profile_episode.py --scenario merging --episodes 100 --engine fast
 
 prints the functions with the most time of their own (cProfile's tottime) and
 the wall time per episode; docs/performance.md keeps its output before and
@@ -14,7 +14,7 @@ import cProfile
 import pstats
 import time
 
-from repro.config import SCENARIOS, load_config
+from repro.config import ENGINES, SCENARIOS, load_config, with_overrides
 from repro.engine.episode import run_episode
 from repro.execution.tasks import episode_seed
 
@@ -25,8 +25,9 @@ def main() -> None:
     parser.add_argument("--method", default="cg-epd")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--top", type=int, default=15)
+    parser.add_argument("--engine", choices=ENGINES, default="highway-env")
     args = parser.parse_args()
-    config = load_config()
+    config = with_overrides(load_config(), {"protocol.engine": args.engine})
     seeds = [episode_seed(0, i) for i in range(args.episodes)]
 
     def episodes() -> None:
@@ -40,7 +41,8 @@ def main() -> None:
     profile = cProfile.Profile()
     profile.runcall(episodes)
     print(
-        f"{args.scenario}, {args.method}, {args.episodes} episodes: "
+        f"{args.scenario}, {args.method}, {args.engine} engine, "
+        f"{args.episodes} episodes: "
         f"{1000 * plain / args.episodes:.1f} ms per episode unprofiled"
     )
     pstats.Stats(profile).sort_stats("tottime").print_stats(args.top)

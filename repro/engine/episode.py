@@ -25,6 +25,7 @@ import numpy as np
 from ego.policy import Decision
 from ego.stream import stream_moving
 from repro.config import RunConfig
+from repro.engine.fast import adopt
 from repro.engine.iv_policies import get_iv_policy
 from repro.engine.outcomes import classify
 from repro.engine.safety import guard
@@ -197,6 +198,8 @@ def episode_loop(
     initial = jitter_initial(initial, uncertain, plan_rng)
     road_rng = np.random.RandomState(streams["road"].generate_state(1)[0])
     scene = world.build(initial, road_rng, protocol.background_vehicles)
+    if protocol.engine == "fast":
+        adopt(scene)
     randomize_traffic(scene, uncertain)
 
     iv_choice = iv.first(world.game, iv_rng)

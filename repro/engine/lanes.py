@@ -114,10 +114,8 @@ def _lower_bound(lane) -> Callable[[float, float], float] | None:
     |r| + the distance beyond the ends is at least the distance to the arc: to
     its circle within its angular span, to the nearer end outside it.
     """
-    kind = type(lane)
-    if kind not in (StraightLane, SineLane, CircularLane) or not (
-        math.isfinite(lane.length) and lane.length > 0.0
-    ):
+    kind = _geometry(lane)
+    if kind is None or not (math.isfinite(lane.length) and lane.length > 0.0):
         return None
     if kind is CircularLane:
         (cx, cy), radius = lane.center.tolist(), lane.radius
@@ -145,3 +143,11 @@ def _lower_bound(lane) -> Callable[[float, float], float] | None:
         return max(r - slack, 0.0) + beyond
 
     return line
+
+
+def _geometry(lane) -> type | None:
+    """The highway-env lane type whose geometry `lane` has (None: another one).
+    The fast engine's lanes (`repro.engine.fast.lanes`) subclass them with the
+    same geometry."""
+    kinds = (StraightLane, SineLane, CircularLane)
+    return next((k for k in type(lane).__mro__ if k in kinds), None)
