@@ -18,7 +18,14 @@ import sys
 from pathlib import Path
 
 from repro import reproduce, rundir, show, sweeps
-from repro.config import SCENARIOS, ConfigError, load_config, protocol_presets
+from repro.config import (
+    ENGINES,
+    SCENARIOS,
+    ConfigError,
+    load_config,
+    protocol_presets,
+    with_engine,
+)
 from repro.engine.iv_policies import IV_POLICIES
 from repro.engine.outcomes import OUTCOMES
 from repro.experiments import calibration, execute, grid
@@ -78,6 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sweep = commands.add_parser("sweep", help="run a parameter sweep (repro/sweeps/)")
     sweeps.add_arguments(sweep)
+    engine_option(sweep)
     _backend_options(sweep)
 
     cal = commands.add_parser("calibrate", help="measure P(outcome | joint action)")
@@ -86,11 +94,11 @@ def build_parser() -> argparse.ArgumentParser:
     commands.add_parser("methods", help="list every method with a one-line description")
     commands.add_parser("protocols", help="list the shipped protocol presets")
 
-    reproduce.add_arguments(
-        commands.add_parser(
-            "reproduce", help="the paper's table, figures and claims, side by side"
-        )
+    reproducing = commands.add_parser(
+        "reproduce", help="the paper's table, figures and claims, side by side"
     )
+    reproduce.add_arguments(reproducing)
+    engine_option(reproducing)
     show.add_arguments(
         commands.add_parser(
             "show", help="open chosen episodes of a run in the Rerun viewer"
@@ -110,6 +118,17 @@ def _backend_options(parser: argparse.ArgumentParser) -> None:
         "--address",
         default=None,
         help="Ray address (auto, ray://host:port; default: start a local Ray)",
+    )
+
+
+def engine_option(parser: argparse.ArgumentParser) -> None:
+    """`--engine`, for every command that runs episodes."""
+    parser.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default=None,
+        help="what steps the simulation; both give the same episodes "
+        "(default: the config's protocol.engine, highway-env)",
     )
 
 
@@ -133,6 +152,7 @@ def _common(parser: argparse.ArgumentParser) -> None:
         help="protocol preset laid over the config: a shipped name "
         "(python -m repro protocols) or a .toml file (default: paper)",
     )
+    engine_option(parser)
     parser.add_argument(
         "--resume",
         action="store_true",
@@ -259,6 +279,7 @@ def _validate(args):
             message = str(error).removeprefix("method: ")
             raise UsageError(f"--method {name!r}: {message}") from None
     config = load_config(rundir.config_file("--config", args.config), args.protocol)
+    config = with_engine(config, args.engine)
     args.out = rundir.out_dir("--out", args.out)
     if getattr(args, "rrd", "none") != "none":
         args.rrd_dir = rundir.out_dir("--rrd-dir", args.rrd_dir)

@@ -36,12 +36,14 @@ same episodes (`repro.engine.fast`); `highway-env` runs highway-env's own code."
 __all__ = [
     "CONFIG_DIR",
     "DEFAULT_CONFIG",
+    "ENGINES",
     "SCENARIOS",
     "ConfigError",
     "Protocol",
     "RunConfig",
     "config_from_dict",
     "load_config",
+    "with_engine",
     "with_overrides",
     "with_protocol",
 ]
@@ -219,6 +221,14 @@ def config_from_dict(raw: dict) -> RunConfig:
     estimate = build_section(Estimate, raw.get("estimate", {}), "estimate.")
     safety = build_section(Safety, raw.get("safety", {}), "safety.")
     return RunConfig(protocol, sections, uncertainty, estimate, safety)
+
+
+def with_engine(config: RunConfig, engine: str | None) -> RunConfig:
+    """`config` on `engine` (`protocol.engine`; None: the config's own)."""
+    if engine is None or engine == config.protocol.engine:
+        return config
+    choice("--engine", engine, ENGINES)
+    return with_overrides(config, {"protocol.engine": engine})
 
 
 def with_overrides(config: RunConfig, overrides: Mapping[str, object]) -> RunConfig:

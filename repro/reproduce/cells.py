@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from repro import paper
-from repro.config import SCENARIOS, load_config
+from repro.config import SCENARIOS, load_config, with_engine
 from repro.experiments.calibration import calibration_cells
 from repro.experiments.experiment import Cell as ExperimentCell
 from repro.experiments.experiment import Point, grid_cells
@@ -90,10 +90,15 @@ def robustness_point(preset: str) -> str:
     return f"robustness/{preset}"
 
 
-def robustness_points(config_path) -> list[Point]:
-    """One point per preset, laid over the run's config; not recorded."""
+def robustness_points(config_path, engine: str | None = None) -> list[Point]:
+    """One point per preset, laid over the run's config, on `engine` (None: the
+    config's); not recorded."""
     return [
-        Point(robustness_point(p), load_config(config_path, p), recorded=False)
+        Point(
+            robustness_point(p),
+            with_engine(load_config(config_path, p), engine),
+            recorded=False,
+        )
         for p in PRESETS
     ]
 

@@ -38,6 +38,7 @@ class Settings:
     workers: int | None = None
     sweeps_dir: str = "sweeps_out"
     protocol: str | None = None  # preset of the main grid (None: the paper's)
+    engine: str | None = None  # `protocol.engine` of every point (None: the config's)
     robustness_episodes: int = 0  # per cell and uncertainty preset (0: no section)
 
     @property
@@ -144,5 +145,6 @@ def settings_from_args(args: argparse.Namespace) -> Settings:
         workers=args.workers,
         sweeps_dir=args.sweeps_dir,
         protocol=args.protocol,
+        engine=getattr(args, "engine", None),
         robustness_episodes=robustness,
     )

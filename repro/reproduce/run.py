@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 import qgame
-from repro.config import SCENARIOS, load_config
+from repro.config import SCENARIOS, load_config, with_engine
 from repro.experiments import execute
 from repro.experiments.calibration import calibration_cells
 from repro.experiments.experiment import Cell as ECell
@@ -47,7 +47,7 @@ def reproduce_experiment(settings: Settings, config) -> Experiment:
     cells += calibration_cells(SCENARIOS, settings.calibration_episodes, MAIN)
     points = [Point(MAIN, config)]
     if settings.robustness_episodes:
-        points += robustness_points(settings.config_path)
+        points += robustness_points(settings.config_path, settings.engine)
         cells += robustness_cells(
             settings.robustness_episodes, settings.calibration_episodes
         )
@@ -74,7 +74,9 @@ def run(settings: Settings, *, progress: bool | None = None) -> dict:
     load_start = os.getloadavg()
     require_for("reproduce", recordings=settings.rrd != "none")
     _check_methods(all_cells())
-    config = load_config(settings.config_path, settings.protocol)
+    config = with_engine(
+        load_config(settings.config_path, settings.protocol), settings.engine
+    )
     experiment = reproduce_experiment(settings, config)
     print(
         f"reproduce: {len(experiment.cells)} cells, {experiment.episodes} episodes "

@@ -45,7 +45,9 @@ def main(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise SweepError(f"--workers: must be >= 1, got {args.workers}")
     sweep = load_sweep(
-        rundir.config_file("--config", resolve(args.config)), args.protocol
+        rundir.config_file("--config", resolve(args.config)),
+        args.protocol,
+        getattr(args, "engine", None),
     )
     out = DEFAULT_OUT / sweep.name if args.out is None else args.out
     out = rundir.out_dir("--out", out)

@@ -20,6 +20,7 @@ from repro.config import (
     config_from_dict,
     load_config,
     resolve_protocol,
+    with_engine,
     with_overrides,
     with_protocol,
 )
@@ -136,22 +137,29 @@ def shipped_sweeps() -> list[str]:
     return sorted(p.stem for p in SWEEP_DIR.glob("*.toml"))
 
 
-def load_sweep(name_or_path: str | Path, protocol: str | None = None) -> Sweep:
+def load_sweep(
+    name_or_path: str | Path, protocol: str | None = None, engine: str | None = None
+) -> Sweep:
     """Read and validate a sweep file; `protocol` is a preset laid over its base
-    config (`repro.config.load_config`)."""
+    config (`repro.config.load_config`), `engine` its `protocol.engine`."""
     path = resolve(name_or_path)
     try:
         raw = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as error:
         raise SweepError(f"sweep: {path} is not valid TOML ({error})") from None
-    return sweep_from_dict(raw, path.stem, path.parent, protocol)
+    return sweep_from_dict(raw, path.stem, path.parent, protocol, engine)
 
 
 def sweep_from_dict(
-    raw: dict, name: str, root: Path = SWEEP_DIR, protocol: str | None = None
+    raw: dict,
+    name: str,
+    root: Path = SWEEP_DIR,
+    protocol: str | None = None,
+    engine: str | None = None,
 ) -> Sweep:
     """Validate a sweep given as nested dicts; `root` resolves `base_config` paths,
-    `protocol` is a preset laid over the base config."""
+    `protocol` is a preset laid over the base config, `engine` its
+    `protocol.engine` (None: the base config's)."""
     _known("", raw, TOP_KEYS)
     description = _typed("description", raw.get("description", ""), str)
     episodes = _typed("episodes", raw.get("episodes"), int)
@@ -162,7 +170,7 @@ def sweep_from_dict(
     base_path = root / base_name
     if not base_path.is_file():
         base_path = CONFIG_DIR / f"{Path(base_name).stem}.toml"
-    base = load_config(base_path, protocol)
+    base = with_engine(load_config(base_path, protocol), engine)
     family = raw.get("family")
     if family is not None and family not in FAMILIES:
         raise SweepError(f"family: unknown {family!r}; allowed: {', '.join(FAMILIES)}")

@@ -17,7 +17,7 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from repro.config import SCENARIOS, RunConfig
+from repro.config import SCENARIOS, RunConfig, with_overrides
 from repro.engine.iv_policies import IV_POLICIES
 from repro.experiments import execute
 from repro.experiments.calibration import calibration_cells
@@ -35,14 +35,15 @@ last bit, so the roundabout's curved trajectories, and with them `headway_m`,
 differ by up to 4.1e-16 relative between the two kinds of CPU."""
 
 
-def experiment() -> Experiment:
-    """The fixed point's grid, with only the project's own methods."""
+def experiment(engine: str = "highway-env") -> Experiment:
+    """The fixed point's grid, with only the project's own methods, run on
+    `engine` (`protocol.engine`: both must give the committed table)."""
     own = [name for name, policy in methods().items() if _own(policy)]
     cells = grid_cells(SCENARIOS, own, list(IV_POLICIES), EPISODES)
     cells += calibration_cells(SCENARIOS, EPISODES)
     return Experiment(
         "run",
-        (Point("", RunConfig()),),
+        (Point("", with_overrides(RunConfig(), {"protocol.engine": engine})),),
         cells,
         ROOT_SEED,
         facts=(("episodes", EPISODES),),
@@ -53,9 +54,9 @@ def _own(policy) -> bool:
     return type(policy).__module__.split(".")[0] in ("repro", "baselines")
 
 
-def run(out_dir: Path, workers: int = 2) -> pa.Table:
+def run(out_dir: Path, workers: int = 2, engine: str = "highway-env") -> pa.Table:
     backend = execute.Backend(workers=workers)
-    execute.run(experiment(), out_dir, backend=backend, progress=False)
+    execute.run(experiment(engine), out_dir, backend=backend, progress=False)
     return pq.read_table(out_dir / "episodes.parquet")
 
 

@@ -5,11 +5,18 @@ from __future__ import annotations
 import math
 
 import pyarrow.parquet as pq
+import pytest
 from fixed_point import PATH, differences, run
 
 
 def test_the_default_protocol_reproduces_the_committed_table(tmp_path):
     found = differences(pq.read_table(PATH), run(tmp_path))
+    assert found == [], "\n".join(found[:20])
+
+
+@pytest.mark.slow
+def test_the_fast_engine_reproduces_the_committed_table(tmp_path):
+    found = differences(pq.read_table(PATH), run(tmp_path, engine="fast"))
     assert found == [], "\n".join(found[:20])
 
 
