@@ -1,12 +1,17 @@
-"""Engine performance: episodes against stock `merge-v0`, and worker scaling.
+"""Engine performance: the two engines against each other and against stock
+`merge-v0`, and worker scaling.
 
 Run with ``nox -s bench -- benchmarks/test_bench_engine.py``; the summary at the
-end of the module gives, per scenario, episodes per second on one core and wall
-seconds per simulated second beside stock `merge-v0` measured in the same run
-(docs/performance.md). Nothing here asserts a timing.
+end of the module gives, per scenario and engine (`protocol.engine`), episodes
+per second on one core, the fast engine's ratio to the `highway-env` engine and
+wall seconds per simulated second beside stock `merge-v0`, all measured in the
+same alternating rounds (docs/performance.md). Nothing here asserts a timing.
 """
 
+import os
+import platform
 import statistics
+import sys
 import time
 import warnings
 
@@ -15,22 +20,41 @@ import highway_env  # noqa: F401  (registers merge-v0)
 import pytest
 from conftest import WARMUP, rounds, size
 
-from repro.config import load_config
+from repro.config import ENGINES, load_config, with_engine
 from repro.engine.episode import run_episode
 from repro.execution.runner import run_tasks
 from repro.execution.tasks import episode_seed, grid
 
 CONFIG = load_config()
+CONFIGS = {engine: with_engine(CONFIG, engine) for engine in ENGINES}
 SEEDS = [episode_seed(0, i) for i in range(size(20, 2))]
-SCENARIOS = ("merging", "roundabout")
+SCENARIOS = ("merging", "roundabout", "intersection")
 ROUNDS = rounds(5)
 REFERENCE_STEPS = size(40, 4)  # merge-v0 policy steps per round
 RUNNER_EPISODES = size(400, 10)  # per scenario
 STATS: dict = {}
 
 
+def _cpu() -> str:
+    """The CPU's model name (Linux), or what `platform` knows of it."""
+    try:
+        with open("/proc/cpuinfo") as info:
+            for line in info:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def _summary() -> list[str]:
-    lines = ["", "engine benchmark summary (cg-epd, uniform IV, one core)"]
+    lines = [
+        "",
+        "engine benchmark summary (cg-epd, uniform IV, one core)",
+        f"  command: {' '.join(sys.argv)}",
+        f"  machine: {_cpu()}, {os.cpu_count()} cores, {platform.platform()}, "
+        f"Python {platform.python_version()}, load average {os.getloadavg()[0]:.1f}",
+    ]
     if "side_by_side" in STATS:
         lines.append(
             f"  side by side, medians of {ROUNDS} alternating rounds "
@@ -40,15 +64,19 @@ def _summary() -> list[str]:
         reference = statistics.median([r["merge-v0"] for r in rounds])
         lines.append(f"  merge-v0 step(): {reference:.4f} wall s per simulated s")
         for scenario in SCENARIOS:
-            episodes_s = statistics.median(
-                [r[f"{scenario} episodes/s"] for r in rounds]
+            for engine in ENGINES:
+                key = f"{scenario} {engine}"
+                episodes_s = statistics.median([r[f"{key} episodes/s"] for r in rounds])
+                per_sim_s = statistics.median([r[key] for r in rounds])
+                ratio = statistics.median([r["merge-v0"] / r[key] for r in rounds])
+                lines.append(
+                    f"  {scenario}, {engine}: {episodes_s:.1f} episodes/s, "
+                    f"{per_sim_s:.4f} wall s per simulated s, {ratio:.1f}x merge-v0"
+                )
+            fast = statistics.median(
+                [r[f"{scenario} highway-env"] / r[f"{scenario} fast"] for r in rounds]
             )
-            per_sim_s = statistics.median([r[scenario] for r in rounds])
-            ratio = statistics.median([r["merge-v0"] / r[scenario] for r in rounds])
-            lines.append(
-                f"  {scenario}: {episodes_s:.1f} episodes/s, {per_sim_s:.4f} wall s "
-                f"per simulated s, {ratio:.1f}x merge-v0"
-            )
+            lines.append(f"  {scenario}: fast engine {fast:.2f}x highway-env engine")
     if {"workers_1", "workers_2"} <= STATS.keys():
         speedup = STATS["workers_1"] / STATS["workers_2"]
         lines.append(f"  runner, 2 workers vs 1: {speedup:.2f}x")
@@ -60,9 +88,10 @@ def report(print_summary):
     print_summary(_summary)
 
 
-def _episodes(scenario: str) -> float:
-    """Simulated seconds of the benchmark's episodes of `scenario`."""
-    rows = [run_episode(CONFIG, scenario, "cg-epd", "uniform", s) for s in SEEDS]
+def _episodes(scenario: str, engine: str = "highway-env") -> float:
+    """Simulated seconds of the benchmark's episodes of `scenario` on `engine`."""
+    config = CONFIGS[engine]
+    rows = [run_episode(config, scenario, "cg-epd", "uniform", s) for s in SEEDS]
     return sum(row.sim_time_s for row in rows)
 
 
@@ -94,9 +123,12 @@ def _timed(run) -> tuple[float, float]:
     return time.perf_counter() - start, simulated
 
 
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("scenario", SCENARIOS)
-def test_episode(benchmark, scenario):
-    benchmark.pedantic(lambda: _episodes(scenario), rounds=ROUNDS, warmup_rounds=WARMUP)
+def test_episode(benchmark, scenario, engine):
+    benchmark.pedantic(
+        lambda: _episodes(scenario, engine), rounds=ROUNDS, warmup_rounds=WARMUP
+    )
 
 
 def test_reference_merge_v0(benchmark, merge_v0):
@@ -106,17 +138,19 @@ def test_reference_merge_v0(benchmark, merge_v0):
 
 
 def test_side_by_side(merge_v0):
-    """Alternate ours and merge-v0, round by round, so that both see the same
-    machine load; keep each round's wall seconds per simulated second."""
-    _episodes("merging")  # warm-up
+    """Alternate both engines and merge-v0, round by round, so that all see the
+    same machine load; keep each round's wall seconds per simulated second."""
+    for engine in ENGINES:  # warm-up
+        _episodes("merging", engine)
     _reference(merge_v0)
     rounds = []
     for _ in range(ROUNDS):
         found = {}
         for scenario in SCENARIOS:
-            wall, simulated = _timed(lambda s=scenario: _episodes(s))
-            found[scenario] = wall / simulated
-            found[f"{scenario} episodes/s"] = len(SEEDS) / wall
+            for engine in ENGINES:
+                wall, simulated = _timed(lambda s=scenario, e=engine: _episodes(s, e))
+                found[f"{scenario} {engine}"] = wall / simulated
+                found[f"{scenario} {engine} episodes/s"] = len(SEEDS) / wall
         wall, simulated = _timed(lambda: _reference(merge_v0))
         found["merge-v0"] = wall / simulated
         rounds.append(found)

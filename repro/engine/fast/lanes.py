@@ -95,7 +95,10 @@ class FastStraightLane(_Queries, StraightLane):
         self._heading = float(self.heading)
 
     def local_coordinates(self, position) -> tuple[float, float]:
-        x, y = xy(position)
+        try:
+            x, y = position.tolist()
+        except AttributeError:
+            x, y = xy(position)
         dx, dy = x - self._sx, y - self._sy
         return dx * self._ux + dy * self._uy, dx * self._lx + dy * self._ly
 
@@ -109,7 +112,10 @@ class FastSineLane(_Queries, SineLane):
     _scalars = FastStraightLane._scalars
 
     def local_coordinates(self, position) -> tuple[float, float]:
-        x, y = xy(position)
+        try:
+            x, y = position.tolist()
+        except AttributeError:
+            x, y = xy(position)
         dx, dy = x - self._sx, y - self._sy
         s = dx * self._ux + dy * self._uy
         r = dx * self._lx + dy * self._ly
@@ -130,7 +136,10 @@ class FastCircularLane(_Queries, CircularLane):
         self._cx, self._cy = self.center.tolist()
 
     def local_coordinates(self, position) -> tuple[float, float]:
-        x, y = xy(position)
+        try:
+            x, y = position.tolist()
+        except AttributeError:
+            x, y = xy(position)
         dx, dy = x - self._cx, y - self._cy
         start = self.start_phase
         phi = start + wrap_to_pi(math.atan2(dy, dx) - start)
