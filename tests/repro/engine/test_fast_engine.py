@@ -37,6 +37,38 @@ from repro.scenarios import SCENARIO_CLASSES, get_scenario
 FLOAT_REL_TOL = 1e-9
 
 
+def _numpy_is_libm() -> bool:
+    """Whether numpy's float64 transcendental functions here are libm's (`math`'s)."""
+    x = np.random.default_rng(0).uniform(-4.0, 4.0, 2000)
+    pairs = [
+        (np.sin, math.sin), (np.cos, math.cos), (np.tan, math.tan),
+        (np.arctan, math.atan), (np.arcsin, math.asin),
+    ]  # fmt: skip
+    inside = np.clip(x, -1.0, 1.0)
+    return all(
+        np.array_equal(f(inside), [g(v) for v in inside.tolist()]) for f, g in pairs
+    ) and np.array_equal(
+        np.arctan2(x, x[::-1]),
+        [math.atan2(a, b) for a, b in zip(x, x[::-1], strict=True)],
+    )
+
+
+EXACT = _numpy_is_libm()
+"""Model answers are compared bit for bit where numpy's functions are libm's (this
+project's machines); elsewhere (AVX-512) within `MODEL_TOL`."""
+MODEL_TOL = 1e-12
+
+
+def _equal(a, b) -> bool:
+    if EXACT or not isinstance(a, float):
+        return a == b
+    return math.isclose(a, b, rel_tol=MODEL_TOL, abs_tol=MODEL_TOL)
+
+
+def _equal_all(a, b) -> bool:
+    return len(a) == len(b) and all(_equal(x, y) for x, y in zip(a, b, strict=True))
+
+
 def _lane_pairs(scenario: str):
     network = SCENARIO_CLASSES[scenario].make_network()
     fast = fast_network(network)
@@ -58,8 +90,8 @@ def test_every_lane_query_equals_highway_envs(scenario):
             heading = float(rng.uniform(-4.0, 4.0))
             margin = float(rng.choice([0.0, 1.0]))
             long, lat = lane.local_coordinates(position)
-            assert fast.local_coordinates(position) == (long, lat)
-            assert fast.heading_at(s) == lane.heading_at(s)
+            assert _equal_all(fast.local_coordinates(position), (long, lat))
+            assert _equal(fast.heading_at(s), float(lane.heading_at(s)))
             assert fast.width_at(s) == lane.width_at(s)
             assert fast.on_lane(position, margin=margin) == lane.on_lane(
                 position, margin=margin
@@ -69,11 +101,14 @@ def test_every_lane_query_equals_highway_envs(scenario):
             )
             assert fast.is_reachable_from(position) == lane.is_reachable_from(position)
             assert fast.after_end(position) == lane.after_end(position)
-            assert fast.distance(position) == lane.distance(position)
-            assert fast.distance_with_heading(
-                position, heading
-            ) == lane.distance_with_heading(position, heading)
-            assert fast.local_angle(heading, s) == lane.local_angle(heading, s)
+            assert _equal(fast.distance(position), float(lane.distance(position)))
+            assert _equal(
+                fast.distance_with_heading(position, heading),
+                float(lane.distance_with_heading(position, heading)),
+            )
+            assert _equal(
+                fast.local_angle(heading, s), float(lane.local_angle(heading, s))
+            )
             checked += 1
     assert checked > 100
 
@@ -124,19 +159,29 @@ def test_every_vehicle_model_equals_highway_envs(scenario):
         stop = Landmark(scene.road, scene.road.vehicles[1].position + [8.0, 0.0])
         for one, other in zip(scene.road.vehicles, fast.road.vehicles, strict=True):
             target = one.target_lane_index
-            assert other.steering_control(target) == one.steering_control(target)
+            assert _equal(other.steering_control(target), one.steering_control(target))
             assert other.speed_control(12.0) == one.speed_control(12.0)
             front, _ = scene.road.neighbour_vehicles(one)
             fast_front, _ = fast.road.neighbour_vehicles(other)
             assert _index(fast, fast_front) == _index(scene, front)
-            assert other.acceleration(other, fast_front) == one.acceleration(one, front)
-            assert other.acceleration(other, stop) == one.acceleration(one, stop)
-            assert other.desired_gap(other, stop) == one.desired_gap(one, stop)
+            assert _equal(
+                float(other.acceleration(other, fast_front)),
+                float(one.acceleration(one, front)),
+            )
+            assert _equal(
+                float(other.acceleration(other, stop)),
+                float(one.acceleration(one, stop)),
+            )
+            assert _equal(
+                float(other.desired_gap(other, stop)), float(one.desired_gap(one, stop))
+            )
         for one, other in zip(scene.road.vehicles, fast.road.vehicles, strict=True):
             one.step(1 / 15)
             other.step(1 / 15)
-            assert other.position.tolist() == one.position.tolist()
-            assert (other.heading, other.speed) == (one.heading, one.speed)
+            assert _equal_all(other.position.tolist(), one.position.tolist())
+            assert _equal_all(
+                (float(other.heading), other.speed), (float(one.heading), one.speed)
+            )
             assert other.lane_index == one.lane_index
 
 
