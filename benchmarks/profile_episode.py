@@ -3,8 +3,8 @@
     python benchmarks/profile_episode.py --scenario merging --episodes 100 --engine fast
 
 prints the functions with the most time of their own (cProfile's tottime) and
-the wall time per episode; docs/performance.md keeps its output before and
-after each change to the engine.
+the wall time per episode on the engine chosen (`--engine`, default
+highway-env); docs/performance.md keeps its output for both engines.
 """
 
 from __future__ import annotations
