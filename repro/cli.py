@@ -127,7 +127,7 @@ def engine_option(parser: argparse.ArgumentParser) -> None:
         "--engine",
         choices=ENGINES,
         default=None,
-        help="what steps the simulation; both give the same episodes "
+        help="what steps the simulation; the two engines give the same episodes "
         "(default: the config's protocol.engine, highway-env)",
     )
 

@@ -13,13 +13,17 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import json
 import math
 
 import numpy as np
+import pyarrow.parquet as pq
 import pytest
 from highway_env.vehicle.objects import Landmark
 
+from repro.cli import main
 from repro.config import (
+    ENGINES,
     SCENARIOS,
     ConfigError,
     load_config,
@@ -256,6 +260,28 @@ def test_both_engines_fill_the_same_trace(preset, scenario):
 def test_an_unknown_engine_is_refused_naming_the_key():
     with pytest.raises(ConfigError, match=r"^protocol\.engine: 'numba' not allowed"):
         with_overrides(load_config(), {"protocol.engine": "numba"})
+
+
+@pytest.mark.parametrize("command", ["run", "calibrate", "sweep", "reproduce"])
+def test_an_unknown_engine_on_the_command_line_exits_2_in_one_line(command, capsys):
+    status = main([command, "--engine", "numba", "--config", "x", "--out", "x"])
+    error = capsys.readouterr().err
+    assert status == 2
+    assert error.count("\n") == 1
+    assert "--engine" in error and "'highway-env', 'fast'" in error
+
+
+def test_the_engine_option_sets_protocol_engine(tmp_path):
+    rows = []
+    for engine in ENGINES:
+        out = tmp_path / engine
+        args = ["run", "--engine", engine, "--method", "cg-epd", "--episodes", "2"]
+        args += ["--scenario", "roundabout", "--out", str(out), "--rrd", "none"]
+        assert main([*args, "--workers", "1"]) == 0
+        identity = json.loads((out / "identity.json").read_text())
+        assert identity["config"]["protocol"]["engine"] == engine
+        rows.append(pq.read_table(out / "episodes.parquet"))
+    assert rows[0].to_pylist() == rows[1].to_pylist()
 
 
 def test_the_default_engine_is_highway_envs():
