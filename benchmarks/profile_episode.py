@@ -3,8 +3,9 @@
     python benchmarks/profile_episode.py --scenario merging --episodes 100 --engine fast
 
 prints the functions with the most time of their own (cProfile's tottime) and
-the wall time per episode on the engine chosen (`--engine`, default
-highway-env); docs/performance.md keeps its output for both engines.
+the wall time per episode on the engine chosen (`--engine`, default the
+config's `protocol.engine`); docs/performance.md keeps its output for both
+engines.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import cProfile
 import pstats
 import time
 
-from repro.config import ENGINES, SCENARIOS, load_config, with_overrides
+from repro.config import ENGINES, SCENARIOS, load_config, with_engine
 from repro.engine.episode import run_episode
 from repro.execution.tasks import episode_seed
 
@@ -25,9 +26,9 @@ def main() -> None:
     parser.add_argument("--method", default="cg-epd")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--top", type=int, default=15)
-    parser.add_argument("--engine", choices=ENGINES, default="highway-env")
+    parser.add_argument("--engine", choices=ENGINES, default=None)
     args = parser.parse_args()
-    config = with_overrides(load_config(), {"protocol.engine": args.engine})
+    config = with_engine(load_config(), args.engine)
     seeds = [episode_seed(0, i) for i in range(args.episodes)]
 
     def episodes() -> None:
@@ -41,7 +42,7 @@ def main() -> None:
     profile = cProfile.Profile()
     profile.runcall(episodes)
     print(
-        f"{args.scenario}, {args.method}, {args.engine} engine, "
+        f"{args.scenario}, {args.method}, {config.protocol.engine} engine, "
         f"{args.episodes} episodes: "
         f"{1000 * plain / args.episodes:.1f} ms per episode unprofiled"
     )

@@ -128,7 +128,7 @@ def engine_option(parser: argparse.ArgumentParser) -> None:
         choices=ENGINES,
         default=None,
         help="what steps the simulation; the two engines give the same episodes "
-        "(default: the config's protocol.engine, highway-env)",
+        "(default: the config's protocol.engine, fast)",
     )
 
 

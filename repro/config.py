@@ -31,7 +31,8 @@ LOOPS = ("per-method", "once", "receding")
 """The values of `protocol.decision` (docs/protocol.md, "The decision loop")."""
 ENGINES = ("highway-env", "fast")
 """The values of `protocol.engine`: what steps the simulation. Both give the
-same episodes (`repro.engine.fast`); `highway-env` runs highway-env's own code."""
+same episodes (`repro.engine.fast`, the default); `highway-env` runs
+highway-env's own code."""
 
 __all__ = [
     "CONFIG_DIR",
@@ -60,7 +61,7 @@ class Protocol:
     max_duration_s: float = 20.0  # an episode still undecided by then is a failure
     stuck_after_s: float = 5.0  # EV below 0.5 m/s this long, not succeeded: failure
     background_vehicles: int = 0  # extra IDM vehicles (0: only the EV and the IV)
-    engine: str = "highway-env"  # what steps the simulation, one of `ENGINES`
+    engine: str = "fast"  # what steps the simulation, one of `ENGINES`
 
     def __post_init__(self) -> None:
         choice("protocol.decision", self.decision, LOOPS)

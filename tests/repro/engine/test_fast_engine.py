@@ -26,6 +26,7 @@ from repro.config import (
     ENGINES,
     SCENARIOS,
     ConfigError,
+    RunConfig,
     load_config,
     protocol_presets,
     with_overrides,
@@ -284,6 +285,8 @@ def test_the_engine_option_sets_protocol_engine(tmp_path):
     assert rows[0].to_pylist() == rows[1].to_pylist()
 
 
-def test_the_default_engine_is_highway_envs():
-    assert load_config().protocol.engine == "highway-env"
-    assert dataclasses.asdict(load_config().protocol)["engine"] == "highway-env"
+def test_the_default_engine_is_the_fast_one():
+    """The shipped config and the dataclass agree; the fixed point holds on both
+    engines (tests/regression/test_fixed_point.py)."""
+    assert load_config().protocol.engine == "fast"
+    assert dataclasses.asdict(RunConfig().protocol)["engine"] == "fast"
