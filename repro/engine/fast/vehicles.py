@@ -23,6 +23,7 @@ from repro.engine.actors import ActorVehicle
 from repro.engine.fast.lanes import wrap_to_pi, xy
 
 _EPS = 1e-2  # highway_env.utils.not_zero's
+_QUARTER = math.pi / 4  # steering_control's bound on the heading command
 
 
 def not_zero(x: float) -> float:
@@ -125,9 +126,6 @@ class FastIDMVehicle(IDMVehicle):
         ):
             return
         IDMVehicle.handle_collisions(self, other, dt)
-
-
-_QUARTER = math.pi / 4
 
 
 class FastActorVehicle(FastIDMVehicle, ActorVehicle):
