@@ -58,6 +58,7 @@ class Roundabout(Scenario):
     game = qgame.ROUNDABOUT
     view_bounds_m = ((-32.0, 32.0), (-12.0, 48.0))  # the entry and the ring
     conflict_half_m = LENGTH_M  # a car length either side of the entry
+    conflict = "merging"  # the approach joins the IV's ring lane
     ENTRY = ("ses", "se", 0)  # the approach lane that ends at the ring
     CONFLICT = ("se", "ex", 1)  # the ring lane the EV enters; it starts at the conflict
     RING = (
@@ -206,3 +207,7 @@ class Roundabout(Scenario):
     @property
     def goal_m(self):
         return self.config.success_ring_distance_m
+
+    def conflict_zone_m(self, ev_joined_m):
+        """The cross-section of the ring lane at the entry."""
+        return (-0.5 * LENGTH_M, 0.5 * LENGTH_M)
