@@ -29,16 +29,22 @@ SCENARIOS = tuple(SCENARIO_CLASSES)
 """Every registered scenario's name, in registry order."""
 LOOPS = ("per-method", "once", "receding")
 """The values of `protocol.decision` (docs/protocol.md, "The decision loop")."""
+ENGINES = ("highway-env", "fast")
+"""The values of `protocol.engine`: what steps the simulation. Both give the
+same episodes (`repro.engine.fast`, the default); `highway-env` runs
+highway-env's own code."""
 
 __all__ = [
     "CONFIG_DIR",
     "DEFAULT_CONFIG",
+    "ENGINES",
     "SCENARIOS",
     "ConfigError",
     "Protocol",
     "RunConfig",
     "config_from_dict",
     "load_config",
+    "with_engine",
     "with_overrides",
     "with_protocol",
 ]
@@ -55,9 +61,11 @@ class Protocol:
     max_duration_s: float = 20.0  # an episode still undecided by then is a failure
     stuck_after_s: float = 5.0  # EV below 0.5 m/s this long, not succeeded: failure
     background_vehicles: int = 0  # extra IDM vehicles (0: only the EV and the IV)
+    engine: str = "fast"  # what steps the simulation, one of `ENGINES`
 
     def __post_init__(self) -> None:
         choice("protocol.decision", self.decision, LOOPS)
+        choice("protocol.engine", self.engine, ENGINES)
         positive("protocol.observation_window_s", self.observation_window_s)
         positive("protocol.policy_frequency_hz", self.policy_frequency_hz)
         positive("protocol.simulation_frequency_hz", self.simulation_frequency_hz)
@@ -214,6 +222,14 @@ def config_from_dict(raw: dict) -> RunConfig:
     estimate = build_section(Estimate, raw.get("estimate", {}), "estimate.")
     safety = build_section(Safety, raw.get("safety", {}), "safety.")
     return RunConfig(protocol, sections, uncertainty, estimate, safety)
+
+
+def with_engine(config: RunConfig, engine: str | None) -> RunConfig:
+    """`config` on `engine` (`protocol.engine`; None: the config's own)."""
+    if engine is None or engine == config.protocol.engine:
+        return config
+    choice("--engine", engine, ENGINES)
+    return with_overrides(config, {"protocol.engine": engine})
 
 
 def with_overrides(config: RunConfig, overrides: Mapping[str, object]) -> RunConfig:

@@ -26,6 +26,7 @@ from baselines.conflict import GO, YIELD
 from ego.policy import Decision
 from ego.stream import stream_moving
 from repro.config import RunConfig
+from repro.engine.fast import adopt
 from repro.engine.iv_policies import get_iv_policy
 from repro.engine.measures import Measures
 from repro.engine.outcomes import classify
@@ -205,6 +206,8 @@ def episode_loop(
     initial = jitter_initial(initial, uncertain, plan_rng)
     road_rng = np.random.RandomState(streams["road"].generate_state(1)[0])
     scene = world.build(initial, road_rng, protocol.background_vehicles)
+    if protocol.engine == "fast":
+        adopt(scene)
     randomize_traffic(scene, uncertain)
 
     iv_choice = iv.first(world.game, iv_rng)

@@ -11,7 +11,7 @@ import dataclasses
 from dataclasses import dataclass
 
 from repro import paper
-from repro.config import SCENARIOS, RunConfig, load_config
+from repro.config import SCENARIOS, RunConfig, load_config, with_engine
 from repro.experiments.calibration import calibration_cells
 from repro.experiments.experiment import Cell as ExperimentCell
 from repro.experiments.experiment import Point, grid_cells
@@ -137,13 +137,13 @@ def robustness_point(preset: str) -> str:
     return f"robustness/{preset}"
 
 
-def robustness_points(config_path) -> list[Point]:
+def robustness_points(config_path, engine: str | None = None) -> list[Point]:
     """Per preset, its calibration's point (the preset as it is: forced actions
     decide the same in either loop, and no safety layer vetoes them), then one
-    point per arm; none recorded."""
+    point per arm; on `engine` (None: the config's); none recorded."""
     points = []
     for preset in PRESETS:
-        config = load_config(config_path, preset)
+        config = with_engine(load_config(config_path, preset), engine)
         points.append(Point(robustness_point(preset), config, recorded=False))
         points += [
             Point(arm.point, arm.config(config), recorded=False)
