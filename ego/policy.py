@@ -22,6 +22,8 @@ class Traits:
     receding: bool = False  # its own loop decides every policy step (the protocol's
     # `per-method` loop follows it; `once` and `receding` override it)
     observes_iv: bool = False  # reads the IV's state before deciding
+    reads_iv_reading: bool = False  # decides on the reading of the IV's behaviour
+    # (accelerating or not, `repro.engine.estimate`), which the misreading flips
     paper_label: str | None = None  # its row label in the paper's results table
     calibration: bool = False  # plays a fixed action to calibrate a scenario; no
     # comparison runs it (`repro.methods.forced`)

@@ -10,7 +10,8 @@ is off). The episode asks three small objects, once per step:
 - `Perception`: the scene as the EV perceives it (every other vehicle's
   position and speed with Gaussian noise, optionally seen `latency_s` late, and
   the estimate of the IV's acceleration, `repro.engine.estimate`, with its own
-  Gaussian error); every policy decides on it, the episodes table keeps the
+  Gaussian error, and its reading, which the misreading model flips with one
+  rate per reading); every policy decides on it, the episodes table keeps the
   ground truth;
 - `Actuator`: a new EV behaviour takes effect `ev_actuation_delay_s` later.
 
@@ -35,6 +36,9 @@ from repro.schema import ConfigError, Range, check_ranges
 PERCEPTION = {"perception": True}
 """The metadata that declares a knob a perception knob: what the EV perceives
 is exact exactly when every such knob is off (`Uncertainty.perceives_exactly`)."""
+MISREADINGS = ("misread_going_rate", "misread_yielding_rate")
+"""The misreading model's rates: the chance that the EV reads the IV's
+behaviour as the other one, per reading (docs/protocol.md, "paper-calibrated")."""
 
 
 @dataclass(frozen=True)
@@ -51,6 +55,10 @@ class Uncertainty:
     # of the perceived IV window acceleration
     perception_latency_s: float = field(default=0.0, metadata=PERCEPTION)  # the EV
     # perceives the IV and every other vehicle this late
+    misread_going_rate: float = field(default=0.0, metadata=PERCEPTION)  # chance
+    # that an IV read as accelerating (going) is read as not (yielding)
+    misread_yielding_rate: float = field(default=0.0, metadata=PERCEPTION)  # chance
+    # that an IV read as not accelerating (yielding) is read as accelerating
     ev_actuation_delay_s: float = 0.0  # a new EV behaviour takes effect this late
     initial_position_jitter_m: float = 0.0  # std added to both start positions
     initial_speed_jitter_mps: float = 0.0  # std added to both initial speeds
@@ -62,6 +70,11 @@ class Uncertainty:
             low = value[0] if isinstance(value, tuple) else value
             if low < 0:
                 raise ConfigError(f"uncertainty.{name}: must be >= 0, got {value}")
+        for name in MISREADINGS:
+            if not getattr(self, name) <= 1:
+                raise ConfigError(
+                    f"uncertainty.{name}: must be in [0, 1], got {getattr(self, name)}"
+                )
 
     @property
     def perceives_exactly(self) -> bool:
@@ -147,6 +160,8 @@ class Perception:
         self, u: Uncertainty, rng: np.random.Generator, dt: float, estimate: Estimate
     ):
         self.u, self.rng, self.estimate = u, rng, estimate
+        self.misread_rng = rng.spawn(1)[0]  # its own stream: the noise draws of an
+        # episode are the same whether the misreading model is on or off
         self.delay_steps = round(u.perception_latency_s / dt)
         self.history: collections.deque = collections.deque(maxlen=self.delay_steps + 1)
         self.track = SpeedTrack(estimate, dt, self.delay_steps)
@@ -192,7 +207,17 @@ class Perception:
     def _estimate(self, seen: Scene, acceleration_mps2: float) -> None:
         """The IV's acceleration estimate and its reading, for every policy."""
         seen.extras["iv_window_acceleration_mps2"] = acceleration_mps2
-        seen.extras["iv_accelerating"] = self.estimate.accelerating(acceleration_mps2)
+        reading = self.estimate.accelerating(acceleration_mps2)
+        seen.extras["iv_accelerating"] = self._misread(reading)
+
+    def _misread(self, accelerating: bool) -> bool:
+        """The reading after the misreading model: flipped with the rate of its
+        kind, one uniform draw per decision (none while both rates are 0)."""
+        going, yielding = self.u.misread_going_rate, self.u.misread_yielding_rate
+        if not (going or yielding):
+            return accelerating
+        rate = going if accelerating else yielding
+        return accelerating != (self.misread_rng.random() < rate)
 
     def _blur(self, vehicle) -> None:
         """Gaussian noise on the vehicle's position (per axis) and speed."""

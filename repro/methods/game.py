@@ -20,6 +20,7 @@ from qgame.models import QGG4, QGU1, Context, DecisionModel
 from repro.methods.names import GATE_NAMES, parameter_values, parse_method_name
 
 GAME = Traits(game_model=True)
+READS_READING = Traits(game_model=True, observes_iv=True, reads_iv_reading=True)
 PAPER_LABELS = {
     "cg-epd": "CG-EPD",
     "cg-ms": "CG-MS",
@@ -67,7 +68,7 @@ class ObservedGatePolicy(GamePolicy):
     preset (EV plays I, gamma = pi/2, psi0 = |10>).
     """
 
-    traits: Traits = field(default=Traits(game_model=True, observes_iv=True))
+    traits: Traits = field(default=READS_READING)
 
     def context(self, scene, rng):
         return Context(iv_gate="I" if scene.extras["iv_accelerating"] else "Z")
@@ -89,7 +90,12 @@ def game_policies() -> dict[str, GamePolicy]:
         label = PAPER_LABELS.get(name)
         needs_gate = isinstance(model, QGG4) and model.iv_gate is None
         cls = ObservedGatePolicy if needs_gate else GamePolicy
-        traits = Traits(game_model=True, observes_iv=needs_gate, paper_label=label)
+        traits = Traits(
+            game_model=True,
+            observes_iv=needs_gate,
+            reads_iv_reading=needs_gate,
+            paper_label=label,
+        )
         description = f"{label or name}: {preset.description}"
         if needs_gate:
             description += "; the IV's gate read off its observed acceleration"

@@ -6,9 +6,10 @@ scenario the paper evaluates against the 50/50 IV, beside that preset's
 forced-action calibration (the points of `cells.robustness_points`). The
 ranking claims of the paper (QG-G4 the lowest CR, the highest SR, on an
 equilibrium most often) are tested per preset with `claims.ranktest.rank_test`
-(one-sided Fisher exact against each competitor), and under
-`paper-calibrated`, fitted to QG-G4's merging row only, every other paper row
-is an out-of-sample check.
+(one-sided Fisher exact against each competitor). `paper-calibrated`,
+fitted to QG-G4's merging row only, is judged out of sample on the rows of the
+other scenario that its fitted rates can change, each rate with its z
+(`out_of_sample`).
 Outputs: `robustness.csv`, `robustness.md`, `figures/fig_robustness.png` and
 `figures/fig_calibration_<preset>.png`.
 """
@@ -21,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from repro import paper
+from repro.experiments import protocol_fit
 from repro.experiments.results import Results
 from repro.methods import is_learned
 from repro.reproduce import learned
@@ -30,6 +32,7 @@ from repro.reproduce.claims.stats import Count
 from repro.reproduce.table import ResultRow, num, pct, result_row
 from repro.rundir import files
 
+CALIBRATED = "paper-calibrated"  # the preset fitted by repro.experiments.protocol_fit
 FULL_EPISODES = 400  # per cell and preset: Wilson half-width <= 4.9 points
 QUICK_EPISODES = 20
 TARGET = "qg-g4"
@@ -147,11 +150,43 @@ RANKING_NOTE = (
 NOTE = (
     "CR IV and CR traffic: the collisions with the IV and with background "
     "traffic (the rest of CR: the ramp's end obstacle). "
-    "`!` after a paper value: it lies outside our 95 % Wilson interval. Under "
-    "`paper-calibrated` the preset was fitted to QG-G4's merging row alone "
-    "(`python -m repro.experiments.protocol_fit`); every other paper row is out "
-    "of sample."
+    "`!` after a paper value: it lies outside our 95 % Wilson interval."
 )
+
+
+def out_of_sample(rows: list[RobustnessRow]) -> list[str]:
+    """The calibrated preset judged out of sample: which paper rows its fitted
+    rates can change, and each such rate of the test scenario with its z
+    (`protocol_fit.z_score`) against the paper's."""
+    mine = {
+        (r.row.scenario, r.row.method): r.row for r in rows if r.preset == CALIBRATED
+    }
+    fitted = mine.get((protocol_fit.SCENARIO, protocol_fit.METHOD))
+    test = protocol_fit.TEST_SCENARIO
+    changeable = protocol_fit.changeable_methods(test)
+    tested = [mine[(test, m)] for m in changeable if (test, m) in mine]
+    if fitted is None or not tested:
+        return []
+    fixed = [m for m in paper.SCENARIO_METHODS[test] if m not in changeable]
+    parts = []
+    for r in tested:
+        for rate, label in (("collision_rate", "CR"), ("success_rate", "SR")):
+            ours, theirs = getattr(r, rate), r.paper_value(rate)
+            z = protocol_fit.z_score(ours, r.episodes, theirs)
+            parts.append(
+                f"{r.method} {label} {pct(ours)} (paper {pct(theirs)}, z = {z:+.2f})"
+            )
+    return [
+        f"Out of sample: `{CALIBRATED}`'s misreading rates were fitted to "
+        f"{protocol_fit.METHOD}'s {protocol_fit.SCENARIO} row alone (in sample: CR "
+        f"{pct(fitted.collision_rate)}, SR {pct(fitted.success_rate)}; "
+        "`python -m repro.experiments.protocol_fit`). They can change only the "
+        "rows of the methods that decide on the reading of the IV's behaviour "
+        f"({', '.join(changeable)}). In the {test}: " + "; ".join(parts) + ". "
+        f"The other {len(fixed)} {test} rows ({', '.join(fixed)}) run the same "
+        "episodes whatever the rates, so they test nothing and are not counted.",
+        "",
+    ]
 
 
 def table_cells(r: ResultRow) -> list[str]:
@@ -222,6 +257,7 @@ def write_tables(rows: list[RobustnessRow], results: Results, out: Path) -> list
         if mine:
             lines += ["", learned.NOTE, "", *(f"- {text}" for text in mine)]
         lines.append("")
+    lines += out_of_sample(rows)
     lines += [NOTE, ""]
     files.write_text(out / "robustness.md", "\n".join(lines))
     return found

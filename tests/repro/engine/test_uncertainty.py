@@ -28,13 +28,20 @@ ON = {
     "speed_noise_mps": 2.0,
     "acceleration_noise_mps2": 2.0,
     "perception_latency_s": 0.5,
+    "misread_going_rate": 1.0,
+    "misread_yielding_rate": 1.0,
     "ev_actuation_delay_s": 0.8,
     "initial_position_jitter_m": 3.0,
     "initial_speed_jitter_mps": 1.0,
     "traffic_randomize_behavior": True,
 }
 """Each knob at a value strong enough to change some episode of `_episodes`."""
-METHOD_FOR = {"acceleration_noise_mps2": "qg-g4", "traffic_randomize_behavior": "idm"}
+METHOD_FOR = {
+    "acceleration_noise_mps2": "qg-g4",
+    "misread_going_rate": "qg-g4",
+    "misread_yielding_rate": "qg-g4",
+    "traffic_randomize_behavior": "idm",
+}
 ESTIMATE = RunConfig().estimate  # the default IV-acceleration estimate
 
 
@@ -109,17 +116,6 @@ def test_runs_under_a_preset_do_not_depend_on_worker_count(tmp_path, preset):
     assert one == (tmp_path / "w2" / "episodes.parquet").read_bytes()
 
 
-def test_the_fit_distance_is_zero_at_the_fitted_row_and_grows_away():
-    from repro import paper
-    from repro.experiments.protocol_fit import METHOD, SCENARIO, z_distance
-
-    row = paper.RESULTS[(SCENARIO, METHOD)]
-    at = z_distance(row.collision_rate, row.success_rate, 400)
-    near = z_distance(row.collision_rate + 0.01, row.success_rate, 400)
-    far = z_distance(row.collision_rate + 0.05, row.success_rate - 0.05, 400)
-    assert at == 0.0 < near < far
-
-
 def test_perception_is_exact_exactly_when_every_declared_perception_knob_is_off():
     from dataclasses import fields, replace
 
@@ -131,6 +127,8 @@ def test_perception_is_exact_exactly_when_every_declared_perception_knob_is_off(
         "speed_noise_mps",
         "acceleration_noise_mps2",
         "perception_latency_s",
+        "misread_going_rate",
+        "misread_yielding_rate",
     }
     for f in fields(Uncertainty):
         value = (0.0, 1.0) if isinstance(f.default, tuple) else type(f.default)(1)

@@ -83,3 +83,23 @@ def test_a_presets_table_splits_cr_into_the_iv_and_traffic():
     cells = dict(zip(HEAD, table_cells(row), strict=True))
     assert (cells["CR IV"], cells["CR traffic"]) == ("3.0%", "4.5%")
     assert {"iv_collision_rate", "traffic_collision_rate"} <= set(CSV_FIELDS)
+
+
+def test_the_calibrated_preset_is_judged_on_the_rows_it_can_change_only():
+    from repro.experiments.protocol_fit import z_score
+    from repro.reproduce.robustness import CALIBRATED, out_of_sample
+
+    rows = [
+        _row(CALIBRATED, scenario, method, 12, 380)
+        for scenario, methods in paper.SCENARIO_METHODS.items()
+        for method in methods
+    ]
+    (text, blank) = out_of_sample(rows)
+    assert blank == ""
+    z_cr = z_score(12 / 400, 400, paper.RESULTS[("roundabout", "qg-g4")].collision_rate)
+    z_sr = z_score(380 / 400, 400, paper.RESULTS[("roundabout", "qg-g4")].success_rate)
+    assert f"qg-g4 CR 3.0% (paper 1.3%, z = {z_cr:+.2f})" in text
+    assert f"qg-g4 SR 95.0% (paper 98.7%, z = {z_sr:+.2f})" in text
+    assert "The other 6 roundabout rows (cor-mp, idm, cg-epd, cg-ms, qg-u1-1, " in text
+    assert "z =" not in text.partition("In the roundabout")[0]  # merging: in sample
+    assert out_of_sample([r for r in rows if r.row.method != "qg-g4"]) == []
