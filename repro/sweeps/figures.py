@@ -1,8 +1,8 @@
 """Figures of a sweep: collision and success rates per cell, one panel per
 (metric, scenario); a heatmap over two axes, grouped bars over one axis and
 a second (hue) axis, or (kind "noise") lines against the noise level p of
-each cell's method, one panel per channel. Also their run-level Rerun
-recording."""
+each cell's method, one panel per channel; a one-at-a-time sweep's tornado
+is `repro.sweeps.tornado`. Also their run-level Rerun recording."""
 
 from __future__ import annotations
 
@@ -48,6 +48,10 @@ def draw(sweep, records: list[dict]):
     figure = dict(sweep.figure)
     if figure["kind"] == "noise":
         return draw_noise(sweep, records)
+    if figure["kind"] == "tornado":
+        from repro.sweeps.tornado import draw_tornado
+
+        return draw_tornado(sweep, records)
     x, y, facet = figure["x"], figure["y"], figure.get("facet")
     scenarios = _unique(r["scenario"] for r in records)
     xs = _unique(r["labels"][x] for r in records)

@@ -22,7 +22,15 @@ from repro.experiments.experiment import Experiment, Point
 from repro.experiments.results import Results
 from repro.rundir import files
 from repro.rundir import identity as identities
-from repro.sweeps.spec import PARAM, SUMMARY_KEYS, Cell, Sweep, point_config
+from repro.sweeps.spec import (
+    KNOB,
+    KNOB_VALUE,
+    PARAM,
+    SUMMARY_KEYS,
+    Cell,
+    Sweep,
+    point_config,
+)
 
 
 def sweep_experiment(sweep: Sweep) -> Experiment:
@@ -92,16 +100,25 @@ def _write_outputs(sweep: Sweep, results: Results, out_dir: Path) -> list[dict]:
 
 
 def sweep_table(sweep: Sweep, results: Results) -> pa.Table:
-    """The episodes of every cell with one column per parameter, in cell order."""
+    """The episodes of every cell with one column per parameter, in cell order
+    (a one-at-a-time sweep's knob and its value as two text columns)."""
     parts = []
     by_group: dict[tuple, dict[str, Cell]] = {}
     for cell in sweep.cells():
         by_group.setdefault(cell.overrides, {})[cell.method] = cell
+    varied = dict(sweep.vary)
     for overrides, members in by_group.items():
         episodes = tables.to_table(list(results.episodes[_point(overrides)]))
         names = episodes.column("method").to_pylist()
         for key, value in overrides:
-            episodes = episodes.append_column(key, pa.array([value] * len(names)))
+            if key not in varied:
+                episodes = episodes.append_column(key, pa.array([value] * len(names)))
+        if varied:
+            labels = dict(next(iter(members.values())).labels)
+            for key in (KNOB, KNOB_VALUE):
+                episodes = episodes.append_column(
+                    key, pa.array([labels[key]] * len(names))
+                )
         param_keys = [k for k, _ in next(iter(members.values())).params]
         for key in param_keys:
             column = [dict(members[n].params)[key] for n in names]
@@ -118,12 +135,15 @@ def cell_records(sweep: Sweep, results: Results) -> list[dict]:
         point = _point(cell.overrides)
         key = (cell.scenario, cell.method, cell.iv_policy)
         record = results.result(point, key).to_dict()
-        params = dict(cell.overrides) | {PARAM + k: v for k, v in cell.params}
+        labels = dict(cell.labels)
+        params = {k: v for k, v in cell.overrides if k not in dict(sweep.vary)}
+        params |= {k: labels[k] for k in (KNOB, KNOB_VALUE) if k in labels}
+        params |= {PARAM + k: v for k, v in cell.params}
         records.append(
             {
                 **params,
                 **record,
-                "labels": dict(cell.labels),
+                "labels": labels,
                 "overrides": dict(cell.overrides),
             }
         )

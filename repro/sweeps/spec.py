@@ -9,7 +9,7 @@ from __future__ import annotations
 import itertools
 import json
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 from repro.config import (
@@ -37,9 +37,12 @@ from repro.methods.names import (
 SWEEP_DIR = Path(__file__).parent
 PARAM = "param."  # prefix of the family parameters' columns in the sweep table
 TOP_KEYS = ("description", "episodes", "seed", "base_config", "family", "params")
-TOP_KEYS += ("grid", "figure")
-FIGURE_KEYS = ("kind", "x", "y", "facet")
-FIGURE_KINDS = ("heatmap", "bars", "noise")
+TOP_KEYS += ("grid", "vary", "figure")
+FIGURE_KEYS = ("kind", "x", "y", "facet", "metrics", "rank")
+FIGURE_KINDS = ("heatmap", "bars", "noise", "tornado")
+CENTRE = "centre"  # the knob label of a one-at-a-time sweep's centre cells
+KNOB, KNOB_VALUE = "knob", "knob_value"  # its table's columns for the varied knob
+TORNADO_METRICS = ("collision_rate", "success_rate")  # its default metrics
 PROTOCOL_AXIS = "protocol"  # a grid axis of protocol presets, laid over the base
 SUMMARY_KEYS = ("scenario", "iv_policy", "episodes", "errors", "collisions")
 SUMMARY_KEYS += ("successes", "failures", "collision_rate", "success_rate")
@@ -78,19 +81,29 @@ class Sweep:
     axes: tuple[tuple[str, tuple], ...]  # in grid order, every axis listed
     family: str | None
     params: tuple[tuple[str, str], ...]  # the family's fixed parameters
-    figure: tuple[tuple[str, str], ...]
+    figure: tuple[tuple[str, object], ...]
     raw: dict
+    vary: tuple[tuple[str, tuple], ...] = ()  # one-at-a-time knobs and values
 
     def cells(self) -> list[Cell]:
-        """Every cell, in grid order."""
+        """Every cell, in grid order; with `vary`, each grid point at its centre
+        and then at each knob's values, one knob at a time."""
         names = [name for name, _ in self.axes]
+        moves: list[tuple] = [()]
+        moves += [((k, v),) for k, values in self.vary for v in values]
         cells = []
-        for point in itertools.product(*(values for _, values in self.axes)):
+        for point, move in itertools.product(
+            itertools.product(*(values for _, values in self.axes)), moves
+        ):
             chosen = dict(zip(names, point, strict=True))
             labels = tuple((k, _label(v)) for k, v in chosen.items())
+            if self.vary:
+                knob, value = move[0] if move else (CENTRE, "")
+                labels += ((KNOB, knob), (KNOB_VALUE, _label(value)))
             overrides = tuple(
                 (k, v) for k, v in chosen.items() if "." in k or k == PROTOCOL_AXIS
             )
+            overrides += move
             if self.family:
                 given = dict(self.params)
                 given.update(
@@ -181,7 +194,8 @@ def sweep_from_dict(
     overlap = sorted(set(fixed) & {k for k, _ in axes})
     if overlap:
         raise SweepError(f"params.{overlap[0]}: also a grid axis; give it once")
-    figure = _figure(_typed("figure", raw.get("figure", {}), dict), axes)
+    vary = _vary(_typed("vary", raw.get("vary", {}), dict), axes, base)
+    figure = _figure(_typed("figure", raw.get("figure", {}), dict), axes, vary)
     sweep = Sweep(
         name,
         description,
@@ -193,6 +207,7 @@ def sweep_from_dict(
         tuple(fixed.items()),
         figure,
         raw,
+        vary,
     )
     for cell in sweep.cells():  # every method builds, every config validates
         _build_method(cell.method)
@@ -200,12 +215,33 @@ def sweep_from_dict(
         noise_of(c.method)[1] == "none" for c in sweep.cells()
     ):
         raise SweepError("figure.kind: 'noise' needs methods named with noise=...")
-    for overrides in {cell.overrides for cell in sweep.cells()}:
+    configs = {}
+    for overrides in dict.fromkeys(cell.overrides for cell in sweep.cells()):
         try:
-            point_config(base, overrides)
+            configs[overrides] = point_config(base, overrides)
         except ConfigError as error:
-            raise SweepError(f"grid: {error}") from None
+            raise SweepError(f"{'vary' if vary else 'grid'}: {error}") from None
+    for cell in sweep.cells():
+        if dict(cell.labels).get(KNOB, CENTRE) != CENTRE:
+            *centre, (key, value) = cell.overrides
+            if configs[cell.overrides] == configs[tuple(centre)]:
+                raise SweepError(f"vary.{key}: {_label(value)} is the centre's value")
     return sweep
+
+
+def _vary(raw: dict, axes: tuple, base: RunConfig) -> tuple:
+    """The one-at-a-time knobs: run-config keys, each with its values."""
+    for key, values in raw.items():
+        if "." not in key:
+            raise SweepError(f"vary.{key}: not a run-config key (section.key)")
+        _override_key(key, base, "vary")
+        if key in dict(axes):
+            raise SweepError(f"vary.{key}: also a grid axis; give it once")
+        if not isinstance(values, list) or not values:
+            raise SweepError(f"vary.{key}: expected a non-empty list of values")
+        if len({repr(v) for v in values}) != len(values):
+            raise SweepError(f"vary.{key}: a value is listed twice")
+    return tuple((k, tuple(hashable(v) for v in vs)) for k, vs in raw.items())
 
 
 def _axes(raw_grid: dict, family: str | None, base: RunConfig) -> tuple:
@@ -253,7 +289,7 @@ def _axes(raw_grid: dict, family: str | None, base: RunConfig) -> tuple:
     return tuple((k, tuple(hashable(v) for v in vs)) for k, vs in grid_.items())
 
 
-def _figure(raw: dict, axes: tuple) -> tuple:
+def _figure(raw: dict, axes: tuple, vary: tuple = ()) -> tuple:
     if not raw:
         return ()
     _known("figure.", raw, FIGURE_KEYS)
@@ -262,6 +298,16 @@ def _figure(raw: dict, axes: tuple) -> tuple:
         raise SweepError(
             f"figure.kind: {kind!r} not allowed; allowed: {', '.join(FIGURE_KINDS)}"
         )
+    if (kind == "tornado") != bool(vary):
+        raise SweepError(
+            "figure.kind: 'tornado' draws a sweep with a vary table, and a sweep "
+            "with a vary table draws only 'tornado'"
+        )
+    if kind == "tornado":
+        return _tornado(raw, axes)
+    for key in ("metrics", "rank"):
+        if key in raw:
+            raise SweepError(f"figure.{key}: not used by kind {kind!r}")
     sizes = dict((k, len(v)) for k, v in axes)
     # "noise": rates against the noise level p of each cell's method, a line
     # per method, a panel per channel; the method (or noise) axis is its lines
@@ -285,11 +331,38 @@ def _figure(raw: dict, axes: tuple) -> tuple:
     return chosen + ((("facet", facet),) if facet else ())
 
 
-def _override_key(key: str, base: RunConfig) -> None:
+def _tornado(raw: dict, axes: tuple) -> tuple:
+    """A tornado's keys: the metrics it draws (numeric `CellResult` fields) and
+    the one it ranks the methods by; only scenario and method may vary."""
+    from repro.metrics import CellResult
+
+    numeric = [f.name for f in fields(CellResult) if f.type in ("float", float)]
+    metrics = raw.get("metrics", list(TORNADO_METRICS))
+    if not isinstance(metrics, list) or not metrics:
+        raise SweepError("figure.metrics: expected a non-empty list of metrics")
+    rank = raw.get("rank", metrics[0])
+    for key, value in [*(("metrics", m) for m in metrics), ("rank", rank)]:
+        if value not in numeric:
+            raise SweepError(
+                f"figure.{key}: unknown metric {value!r}; allowed: {', '.join(numeric)}"
+            )
+    for key in ("x", "y", "facet"):
+        if key in raw:
+            raise SweepError(f"figure.{key}: not used by kind 'tornado'")
+    for axis, values in axes:
+        if len(values) > 1 and axis not in ("scenario", "method"):
+            raise SweepError(
+                f"figure: axis {axis!r} has {len(values)} values but is not on the "
+                "figure (a tornado shows scenario, method and the vary knobs)"
+            )
+    return (("kind", "tornado"), ("metrics", tuple(metrics)), ("rank", rank))
+
+
+def _override_key(key: str, base: RunConfig, table: str = "grid") -> None:
     section, _, name = key.partition(".")
     sections = base.to_dict()
     if section not in sections or name not in sections[section]:
-        raise SweepError(f"grid.{key}: not a run-config key (section.key)")
+        raise SweepError(f"{table}.{key}: not a run-config key (section.key)")
 
 
 def point_config(base: RunConfig, overrides: tuple) -> RunConfig:

@@ -7,6 +7,7 @@ import pytest
 
 from repro import sweeps
 from repro.cli import main
+from repro.config import load_config
 from repro.execution.runner import RunError
 from repro.methods import get_method
 
@@ -51,7 +52,7 @@ def test_sweep_files_are_validated_strictly(change, message):
 
 def test_shipped_sweeps_load_with_their_cell_counts():
     shipped = ["decoherence", "gate-pairs", "iv-policies", "qg-u1-gamma-theta"]
-    shipped += ["uncertainty"]
+    shipped += ["sensitivity"]
     assert sweeps.shipped_sweeps() == shipped
     assert len(sweeps.load_sweep("qg-u1-gamma-theta").cells()) == 5 * 9 * 2
     pairs = sweeps.load_sweep("sweeps/gate-pairs.toml").cells()
@@ -121,17 +122,29 @@ def test_a_faceted_figure_draws_one_panel_row_per_metric_and_facet(tmp_path):
         sweeps.sweep_from_dict({**raw, "figure": {**raw["figure"], "facet": "x"}}, "b")
 
 
-def test_the_shipped_uncertainty_sweep_covers_every_method():
-    from repro.methods import methods
+def test_the_shipped_sensitivity_sweep_moves_each_knob_around_uncertain():
+    from repro.sweeps.spec import CENTRE, KNOB
 
-    sweep = sweeps.load_sweep("uncertainty")
-    assert {c.method for c in sweep.cells()} == set(methods())
-    assert len(sweep.cells()) == len(methods()) * 3 * 3 * 2
+    sweep = sweeps.load_sweep("sensitivity")
+    knobs = dict(sweep.vary)
+    assert set(knobs) == {
+        "uncertainty.iv_onset_delay_s", "uncertainty.iv_switch_rate_hz",
+        "uncertainty.position_noise_m", "uncertainty.speed_noise_mps",
+        "uncertainty.acceleration_noise_mps2", "uncertainty.perception_latency_s",
+        "uncertainty.ev_actuation_delay_s", "estimate.window_s",
+        "estimate.threshold_mps2", "estimate.unsure", "protocol.background_vehicles",
+    }  # fmt: skip
+    cells = sweep.cells()
+    methods = {c.method for c in cells}
+    assert len(cells) == len(methods) * (1 + sum(len(v) for v in knobs.values()))
+    assert dict(sweep.figure)["kind"] == "tornado"
+    centre = next(c for c in cells if dict(c.labels)[KNOB] == CENTRE)
+    assert sweeps.spec.point_config(sweep.base, centre.overrides) == load_config(
+        protocol="uncertain"
+    )
 
 
 def test_a_protocol_preset_is_laid_over_the_sweeps_base(tmp_path):
-    from repro.config import load_config
-
     sweep = sweeps.sweep_from_dict(TINY, "tiny", protocol="noisy-perception")
     assert sweep.base == load_config(protocol="noisy-perception")
     code = main(
