@@ -89,15 +89,15 @@ def draw_tornado(sweep, records: list[dict]):
     columns = [(s, m) for s in scenarios for m in metrics]
     ranked = rankings(records, rank)
     rows_of_rank = len(next(iter(ranked.values()))[0])
-    panel_h = 0.32 * knobs + 1.0
+    panel_h, rank_h = 0.3 * knobs + 1.0, 0.17 * rows_of_rank + 1.0
     fig = plt.figure(
-        figsize=(4.6 * len(columns), panel_h * len(methods) + 0.3 * rows_of_rank + 2),
+        figsize=(4.8 * len(columns), panel_h * len(methods) + rank_h + 0.6),
         constrained_layout=True,
     )
     grid = fig.add_gridspec(
         len(methods) + 1,
         len(columns),
-        height_ratios=[panel_h] * len(methods) + [0.3 * rows_of_rank + 1],
+        height_ratios=[panel_h] * len(methods) + [rank_h],
     )
     effects = {metric: knob_effects(records, metric) for metric in metrics}
     centres = {
