@@ -126,3 +126,10 @@ def test_the_fit_finds_known_rates_again(tmp_path):
     best = rows[0]
     assert (best["misread_going_rate"], best["misread_yielding_rate"]) == (0.3, 0.5)
     assert best["z_distance"] == 0.0 < rows[1]["z_distance"]
+
+
+@pytest.mark.parametrize("option", ["--episodes", "--test-episodes", "--workers"])
+def test_the_fit_refuses_a_size_below_1_in_one_line(option, capsys):
+    assert protocol_fit.main([option, "0"]) == 2
+    err = capsys.readouterr().err
+    assert err == f"error: {option}: must be >= 1, got 0\n"

@@ -173,3 +173,17 @@ def test_a_one_at_a_time_sweep_writes_its_knob_columns_and_figure(tmp_path):
     ]
     assert all(r["protocol"] == "uncertain" for r in table)
     assert (tmp_path / "tiny.png").stat().st_size > 0
+
+
+def test_a_bad_vary_value_exits_2_in_one_line_at_the_command_line(tmp_path, capsys):
+    from repro.cli import main
+
+    path = tmp_path / "bad.toml"
+    path.write_text(
+        'episodes = 1\n[grid]\nscenario = ["merging"]\nmethod = ["idm"]\n'
+        '[vary]\n"estimate.threshold_mps2" = [0.5]\n[figure]\nkind = "tornado"\n'
+    )
+    assert main(["sweep", "--config", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "vary.estimate.threshold_mps2: 0.5 is the centre's value" in err
