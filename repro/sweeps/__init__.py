@@ -8,9 +8,12 @@ the family's parameters (`noise` among them), `scenario`, `iv_policy`,
 `method`, `protocol` (protocol presets, each laid over the base config before
 the cell's other overrides) and any run-config key written as `section.key`
 (for example `"protocol.decision"` or `"merging.ev_speed_mps"`). Every
-unknown key is an error that names it. The figure is a heatmap, bars, or
-`noise`: CR and SR against the noise level of each cell's method
-(`repro.methods.names.noise_level`), a panel per channel.
+unknown key is an error that names it. A `vary` table of run-config keys makes
+it one knob at a time: each grid point at its centre, then at each listed
+value of one key with the others at the centre's. The figure is a heatmap,
+bars, `noise`: CR and SR against the noise level of each cell's method
+(`repro.methods.names.noise_level`), a panel per channel, or, for a `vary`
+sweep, `tornado` (`repro.sweeps.tornado`).
 
 A cell's method is named with its parameters, `qg-u1[gamma=pi/4,theta_ev=0]`;
 `repro.methods.get_method` builds it in the worker (`repro.methods.names`).

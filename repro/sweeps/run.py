@@ -22,15 +22,8 @@ from repro.experiments.experiment import Experiment, Point
 from repro.experiments.results import Results
 from repro.rundir import files
 from repro.rundir import identity as identities
-from repro.sweeps.spec import (
-    KNOB,
-    KNOB_VALUE,
-    PARAM,
-    SUMMARY_KEYS,
-    Cell,
-    Sweep,
-    point_config,
-)
+from repro.sweeps.spec import PARAM, SUMMARY_KEYS, Cell, Sweep, point_config
+from repro.sweeps.tornado import KNOB, KNOB_VALUE
 
 
 def sweep_experiment(sweep: Sweep) -> Experiment:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import itertools
 import json
 import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 from repro.config import (
@@ -33,6 +33,8 @@ from repro.methods.names import (
     noise_of,
     parameter_values,
 )
+from repro.sweeps.errors import SweepError
+from repro.sweeps.tornado import CENTRE, KNOB, KNOB_VALUE, tornado_figure
 
 SWEEP_DIR = Path(__file__).parent
 PARAM = "param."  # prefix of the family parameters' columns in the sweep table
@@ -40,9 +42,6 @@ TOP_KEYS = ("description", "episodes", "seed", "base_config", "family", "params"
 TOP_KEYS += ("grid", "vary", "figure")
 FIGURE_KEYS = ("kind", "x", "y", "facet", "metrics", "rank")
 FIGURE_KINDS = ("heatmap", "bars", "noise", "tornado")
-CENTRE = "centre"  # the knob label of a one-at-a-time sweep's centre cells
-KNOB, KNOB_VALUE = "knob", "knob_value"  # its table's columns for the varied knob
-TORNADO_METRICS = ("collision_rate", "success_rate")  # its default metrics
 PROTOCOL_AXIS = "protocol"  # a grid axis of protocol presets, laid over the base
 SUMMARY_KEYS = ("scenario", "iv_policy", "episodes", "errors", "collisions")
 SUMMARY_KEYS += ("successes", "failures", "collision_rate", "success_rate")
@@ -51,10 +50,6 @@ SUMMARY_KEYS += ("mean_headway_m",)
 
 DEFAULT_OUT = Path("sweeps_out")
 """Where `python -m repro sweep` writes `<name>/` unless told otherwise."""
-
-
-class SweepError(ConfigError):
-    """A sweep file or value that is not allowed."""
 
 
 @dataclass(frozen=True)
@@ -304,7 +299,7 @@ def _figure(raw: dict, axes: tuple, vary: tuple = ()) -> tuple:
             "with a vary table draws only 'tornado'"
         )
     if kind == "tornado":
-        return _tornado(raw, axes)
+        return tornado_figure(raw, axes)
     for key in ("metrics", "rank"):
         if key in raw:
             raise SweepError(f"figure.{key}: not used by kind {kind!r}")
@@ -329,33 +324,6 @@ def _figure(raw: dict, axes: tuple, vary: tuple = ()) -> tuple:
             )
     chosen = (("kind", kind), *((k, raw[k]) for k in drawn))
     return chosen + ((("facet", facet),) if facet else ())
-
-
-def _tornado(raw: dict, axes: tuple) -> tuple:
-    """A tornado's keys: the metrics it draws (numeric `CellResult` fields) and
-    the one it ranks the methods by; only scenario and method may vary."""
-    from repro.metrics import CellResult
-
-    numeric = [f.name for f in fields(CellResult) if f.type in ("float", float)]
-    metrics = raw.get("metrics", list(TORNADO_METRICS))
-    if not isinstance(metrics, list) or not metrics:
-        raise SweepError("figure.metrics: expected a non-empty list of metrics")
-    rank = raw.get("rank", metrics[0])
-    for key, value in [*(("metrics", m) for m in metrics), ("rank", rank)]:
-        if value not in numeric:
-            raise SweepError(
-                f"figure.{key}: unknown metric {value!r}; allowed: {', '.join(numeric)}"
-            )
-    for key in ("x", "y", "facet"):
-        if key in raw:
-            raise SweepError(f"figure.{key}: not used by kind 'tornado'")
-    for axis, values in axes:
-        if len(values) > 1 and axis not in ("scenario", "method"):
-            raise SweepError(
-                f"figure: axis {axis!r} has {len(values)} values but is not on the "
-                "figure (a tornado shows scenario, method and the vary knobs)"
-            )
-    return (("kind", "tornado"), ("metrics", tuple(metrics)), ("rank", rank))
 
 
 def _override_key(key: str, base: RunConfig, table: str = "grid") -> None:

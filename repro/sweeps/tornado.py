@@ -1,5 +1,6 @@
 """The tornado figure of a one-at-a-time sweep (`vary`): how far each knob, moved
-alone from the centre, moves each method's metrics, and the methods' ranking.
+alone from the centre, moves each method's metrics, and the methods' ranking;
+with its `[figure]` keys (`tornado_figure`) and the labels of its cells.
 
 One tornado panel per (method, scenario, metric): a horizontal bar per knob
 value from 0 to its effect (the metric at that value minus the metric at the
@@ -13,16 +14,45 @@ lower rank, `scipy.stats.rankdata(method="min")`).
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 
 import numpy as np
-from scipy.stats import rankdata
 
-from repro.sweeps.spec import CENTRE, KNOB, KNOB_VALUE
+from repro.metrics import CellResult
+from repro.sweeps.errors import SweepError
 
+CENTRE = "centre"  # the knob label of a one-at-a-time sweep's centre cells
+KNOB, KNOB_VALUE = "knob", "knob_value"  # its table's columns for the varied knob
+METRICS = ("collision_rate", "success_rate")  # the figure's default metrics
 HIGHER_IS_BETTER = ("success_rate",)
 """Metrics a method ranks first on by having the largest value (others: smallest)."""
 VALUE_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 """A knob's values in the order the sweep lists them."""
+
+
+def tornado_figure(raw: dict, axes: tuple) -> tuple:
+    """The `[figure]` of a tornado, validated: the metrics it draws (numeric
+    `CellResult` fields) and the one it ranks by; only scenario and method vary."""
+    numeric = [f.name for f in fields(CellResult) if f.type in ("float", float)]
+    metrics = raw.get("metrics", list(METRICS))
+    if not isinstance(metrics, list) or not metrics:
+        raise SweepError("figure.metrics: expected a non-empty list of metrics")
+    rank = raw.get("rank", metrics[0])
+    for key, value in [*(("metrics", m) for m in metrics), ("rank", rank)]:
+        if value not in numeric:
+            raise SweepError(
+                f"figure.{key}: unknown metric {value!r}; allowed: {', '.join(numeric)}"
+            )
+    for key in ("x", "y", "facet"):
+        if key in raw:
+            raise SweepError(f"figure.{key}: not used by kind 'tornado'")
+    for axis, values in axes:
+        if len(values) > 1 and axis not in ("scenario", "method"):
+            raise SweepError(
+                f"figure: axis {axis!r} has {len(values)} values but is not on the "
+                "figure (a tornado shows scenario, method and the vary knobs)"
+            )
+    return (("kind", "tornado"), ("metrics", tuple(metrics)), ("rank", rank))
 
 
 def knob_effects(records: list[dict], metric: str) -> dict:
@@ -55,6 +85,8 @@ def _size(values: list[tuple[str, float]]) -> float:
 def rankings(records: list[dict], metric: str) -> dict:
     """{scenario: (rows, methods, ranks)}: each row (the centre, then every
     knob value as `knob = value`) ranks the methods by `metric`, 1 = best."""
+    from scipy.stats import rankdata
+
     sign = -1.0 if metric in HIGHER_IS_BETTER else 1.0
     found: dict = {}
     for r in records:
@@ -78,8 +110,6 @@ def rankings(records: list[dict], metric: str) -> dict:
 def draw_tornado(sweep, records: list[dict]):
     """The figure: a row of tornado panels per method, a ranking row below."""
     import matplotlib.pyplot as plt
-
-    from repro.sweeps.figures import METRIC_TITLES
 
     figure = dict(sweep.figure)
     metrics, rank = list(figure["metrics"]), figure["rank"]
@@ -108,16 +138,16 @@ def draw_tornado(sweep, records: list[dict]):
             ax = fig.add_subplot(grid[i, j])
             centre = centres[(scenario, method)]
             _tornado_panel(ax, effects[metric][(scenario, method)], centre, metric)
-            title = METRIC_TITLES.get(metric, metric)
             ax.set_title(
-                f"{method}, {scenario}: {title}\ncentre {_value(centre[metric])}",
+                f"{method}, {scenario}: {_title(metric)}\n"
+                f"centre {_value(centre[metric])}",
                 fontsize=8,
             )
     for k, scenario in enumerate(scenarios):
         span = grid[len(methods), k * len(metrics) : (k + 1) * len(metrics)]
         _rank_panel(fig.add_subplot(span), *ranked[scenario])
         fig.axes[-1].set_title(
-            f"{scenario}: rank by {METRIC_TITLES.get(rank, rank)} (1 = best)",
+            f"{scenario}: rank by {_title(rank)} (1 = best)",
             fontsize=9,
         )
     fig.suptitle(f"{sweep.name}: {sweep.description} ({sweep.episodes} ep/cell)")
@@ -153,6 +183,11 @@ def _rank_panel(ax, rows: list[str], methods: list[str], ranks) -> None:
     ax.set_xticks(range(len(methods)), methods, fontsize=7)
     labels = [r.partition(".")[2] or r for r in rows]
     ax.set_yticks(range(len(rows)), labels, fontsize=6)
+
+
+def _title(metric: str) -> str:
+    """A metric's name as words: `collision_rate` -> "collision rate"."""
+    return metric.replace("_", " ")
 
 
 def _value(value: float) -> str:

@@ -123,7 +123,7 @@ def test_a_faceted_figure_draws_one_panel_row_per_metric_and_facet(tmp_path):
 
 
 def test_the_shipped_sensitivity_sweep_moves_each_knob_around_uncertain():
-    from repro.sweeps.spec import CENTRE, KNOB
+    from repro.sweeps.tornado import CENTRE, KNOB
 
     sweep = sweeps.load_sweep("sensitivity")
     knobs = dict(sweep.vary)

@@ -7,8 +7,15 @@ import pytest
 
 from repro import sweeps
 from repro.config import load_config
-from repro.sweeps.spec import CENTRE, KNOB, KNOB_VALUE, point_config
-from repro.sweeps.tornado import draw_tornado, knob_effects, rankings
+from repro.sweeps.spec import point_config
+from repro.sweeps.tornado import (
+    CENTRE,
+    KNOB,
+    KNOB_VALUE,
+    draw_tornado,
+    knob_effects,
+    rankings,
+)
 
 VARY = {
     "description": "one at a time",
