@@ -27,6 +27,7 @@ from ego.behaviours import GiveWay, Hold, YieldTo
 from ego.stream import stream_clear
 from repro.scenarios.base import (
     LENGTH_M,
+    WIDTH_M,
     Scenario,
     Scene,
     add_background,
@@ -69,6 +70,7 @@ class Intersection(Scenario):
     game = qgame.games.INTERSECTION
     view_bounds_m = ((-30.0, 30.0), (-22.0, 32.0))  # the crossing and its approaches
     conflict_half_m = 0.5 * (LENGTH_M + AbstractLane.DEFAULT_WIDTH)  # box over a lane
+    conflict = "crossing"
 
     @classmethod
     def make_network(cls):
@@ -215,3 +217,9 @@ class Intersection(Scenario):
     @property
     def goal_m(self):
         return self.config.success_past_conflict_m
+
+    def conflict_zone_m(self, ev_joined_m):
+        """Where the bodies would overlap, the paths crossing at right angles: a
+        centre within half a length and half the other's width of the crossing."""
+        half = 0.5 * (LENGTH_M + WIDTH_M)
+        return (-half, half)

@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 from matplotlib.markers import MarkerStyle
+from synthetic import MEASURES
 
 from repro.experiments.results import Calibration
 from repro.metrics import CellResult
@@ -77,7 +78,7 @@ def _calibration() -> Calibration:
                 cells[(scenario, j, k)] = CellResult(
                     scenario, f"forced-{j}", f"forced-{k}", 10, 0, round(10 * c),
                     10 - round(10 * c), 0, c, (c, c), 1 - c, (1 - c, 1 - c), 10.0,
-                    round(10 * c), 0, c, 0.0,
+                    round(10 * c), 0, c, 0.0, *MEASURES,
                 )  # fmt: skip
     return Calibration(cells)
 
