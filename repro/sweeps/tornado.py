@@ -84,7 +84,8 @@ def _size(values: list[tuple[str, float]]) -> float:
 
 def rankings(records: list[dict], metric: str) -> dict:
     """{scenario: (rows, methods, ranks)}: each row (the centre, then every
-    knob value as `knob = value`) ranks the methods by `metric`, 1 = best."""
+    knob value as `knob = value`) ranks the methods by `metric`, 1 = best (a
+    row where some method's metric is NaN, no time to goal say, is NaN)."""
     from scipy.stats import rankdata
 
     sign = -1.0 if metric in HIGHER_IS_BETTER else 1.0
@@ -179,7 +180,8 @@ def _rank_panel(ax, rows: list[str], methods: list[str], ranks) -> None:
     ax.imshow(ranks, cmap="RdYlGn_r", aspect="auto", vmin=1, vmax=len(methods))
     for i, row in enumerate(ranks):
         for j, value in enumerate(row):
-            ax.text(j, i, f"{int(value)}", ha="center", va="center", fontsize=7)
+            text = "-" if math.isnan(value) else f"{int(value)}"
+            ax.text(j, i, text, ha="center", va="center", fontsize=7)
     ax.set_xticks(range(len(methods)), methods, fontsize=7)
     labels = [r.partition(".")[2] or r for r in rows]
     ax.set_yticks(range(len(rows)), labels, fontsize=6)

@@ -194,3 +194,16 @@ def test_a_bad_vary_value_exits_2_in_one_line_at_the_command_line(tmp_path, caps
     err = capsys.readouterr().err
     assert err.count("\n") == 1
     assert "vary.estimate.threshold_mps2: 0.5 is the centre's value" in err
+
+
+def test_a_nan_metric_leaves_its_bars_out_and_its_ranks_blank():
+    import math
+
+    sweep = sweeps.sweep_from_dict(VARY, "vary")
+    records = _records(sweep)
+    records[1]["collision_rate"] = math.nan  # qg-g4, switch rate 0
+    rows, _, ranks = rankings(records, "collision_rate")["merging"]
+    assert all(math.isnan(v) for v in ranks[1]) and ranks[0].tolist() == [2, 1]
+    fig = draw_tornado(sweep, records)
+    texts = [t.get_text() for t in fig.axes[-1].texts]
+    assert texts.count("-") == 2
