@@ -76,6 +76,22 @@ def run_config(
     return with_overrides(load_config(config, protocol), overrides or {})
 
 
+def scenario_setup(
+    scenario: str,
+    config: str | Path | RunConfig | None,
+    protocol: str | Path | None,
+    overrides: Mapping[str, object] | None,
+    traffic: int,
+) -> tuple[RunConfig, spaces.Box]:
+    """An environment's run config (`run_config`) and observation space, with
+    `scenario` and `traffic` checked: one error line naming the bad one."""
+    run = run_config(config, protocol, overrides)
+    run.scenario(scenario)  # a ConfigError naming the allowed ones
+    if not isinstance(traffic, int) or traffic < 0:
+        raise EnvError(f"traffic: expected an integer >= 0, got {traffic!r}")
+    return run, spaces.Box(-1.0, 1.0, observation.shape(traffic), np.float32)
+
+
 def truncated(row: EpisodeResult, config: RunConfig) -> bool:
     """Whether the episode ran out of time, neither collided nor succeeded."""
     timed_out = row.sim_time_s >= config.protocol.max_duration_s - 1e-9
@@ -101,22 +117,18 @@ class DrivingEnv(gymnasium.Env):
         record_trace: bool = False,
         label: str = AGENT_LABEL,
     ):
-        self.config = run_config(config, protocol, overrides)
-        self.config.scenario(scenario)  # a ConfigError naming the allowed ones
+        self.config, self.observation_space = scenario_setup(
+            scenario, config, protocol, overrides, traffic
+        )
         get_iv_policy(iv_policy)
         if action not in ACTIONS:
             raise EnvError(
                 f"action: expected one of {', '.join(ACTIONS)}, got {action!r}"
             )
-        if not isinstance(traffic, int) or traffic < 0:
-            raise EnvError(f"traffic: expected an integer >= 0, got {traffic!r}")
         self.scenario, self.iv_policy, self.kind = scenario, iv_policy, action
         self.receding, self.traffic, self.record_trace = receding, traffic, record_trace
         self.label = label  # the row's `method` column
         self.reward = as_reward(reward, Reward())
-        self.observation_space = spaces.Box(
-            -1.0, 1.0, observation.shape(traffic), np.float32
-        )
         self.action_space = action_space(action)
         self.perceived = None  # the scene the EV perceives at this decision
         self.trace: Trace | None = None

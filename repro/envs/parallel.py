@@ -42,7 +42,7 @@ from repro.envs.driving import (
     Reward,
     as_reward,
     episode_info,
-    run_config,
+    scenario_setup,
     truncated,
 )
 from repro.methods import get_method
@@ -89,10 +89,9 @@ class DrivingParallelEnv(ParallelEnv):
         rewards: Mapping[str, Reward | Mapping[str, float]] | None = None,
         traffic: int = observation.TRAFFIC_VEHICLES,
     ):
-        self.config = run_config(config, protocol, overrides)
-        self.config.scenario(scenario)
-        if not isinstance(traffic, int) or traffic < 0:
-            raise EnvError(f"traffic: expected an integer >= 0, got {traffic!r}")
+        self.config, self._observation_space = scenario_setup(
+            scenario, config, protocol, overrides, traffic
+        )
         unknown = sorted(set(rewards or {}) - set(AGENTS))
         if unknown:
             raise EnvError(f"rewards.{unknown[0]}: unknown agent; allowed: ev, iv")
@@ -102,9 +101,6 @@ class DrivingParallelEnv(ParallelEnv):
             agent: as_reward((rewards or {}).get(agent), defaults[agent])
             for agent in AGENTS
         }
-        self._observation_space = spaces.Box(
-            -1.0, 1.0, observation.shape(traffic), np.float32
-        )
         self._action_spaces = {agent: spaces.Discrete(2) for agent in AGENTS}
         self.agents: list[str] = []
         self.perceived = None  # the scene the EV perceives at this decision

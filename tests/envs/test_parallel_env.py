@@ -128,3 +128,7 @@ def test_bad_actions_and_keywords_are_refused():
         env.step({"ev": 0, "iv": 3})
     with pytest.raises(EnvError, match="rewards.pedestrian: unknown agent"):
         DrivingParallelEnv("merging", rewards={"pedestrian": None})
+    with pytest.raises(EnvError, match="traffic: expected an integer >= 0"):
+        DrivingParallelEnv("merging", traffic=-1)
+    with pytest.raises(ValueError, match="scenario: unknown 'nowhere'"):
+        DrivingParallelEnv("nowhere")
