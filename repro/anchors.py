@@ -7,22 +7,38 @@ keeps its position, speed and route, so the ego drives by IDM and MOBIL with
 highway-env's parameters, exactly as `idm-stock` drives in this suite's scenes.
 The episode runs at the protocol's simulation frequency and duration, and
 counts a collision when the ego is crashed.
+
+`python -m repro anchor` (`compare`) measures, in one run and on the same
+seeds, the stock environment with its IDM ego beside `idm-stock` in the
+suite's scenario under the `highway-env-traffic` preset (its vehicles placed
+as the stock environment places them), each collision rate with its 95 %
+Wilson interval, and says whether the intervals overlap.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import warnings
 from collections.abc import Iterable
-from dataclasses import dataclass
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import gymnasium as gym
 import highway_env  # noqa: F401  (registers roundabout-v0 and merge-v0)
 from highway_env.vehicle.behavior import IDMVehicle
 
-from repro.config import Protocol
+from repro.config import Protocol, RunConfig, load_config
+from repro.engine.episode import run_episode
+from repro.engine.iv_policies import IV_POLICIES
+from repro.execution.tasks import episode_seed
+from repro.metrics import wilson_interval
 
 ANCHORS = {"roundabout": "roundabout-v0", "merging": "merge-v0"}
 """Scenario name -> highway-env's environment for the same situation."""
+PRESET = "highway-env-traffic"  # the protocol that spawns as the stock envs do
+METHOD = "idm-stock"
 
 
 @dataclass(frozen=True)
@@ -77,3 +93,121 @@ def anchor(env_id: str, seeds: Iterable[int], protocol: Protocol) -> AnchorResul
     """The IDM ego's collisions over `seeds` (one episode each) of `env_id`."""
     outcomes = [idm_ego_collides(env_id, seed, protocol) for seed in seeds]
     return AnchorResult(env_id, len(outcomes), sum(outcomes))
+
+
+@dataclass(frozen=True)
+class Rate:
+    """Collisions in `episodes` episodes of one arm, with its 95 % Wilson interval."""
+
+    arm: str
+    episodes: int
+    collisions: int
+
+    @property
+    def rate(self) -> float:
+        return self.collisions / self.episodes
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        return wilson_interval(self.collisions, self.episodes)
+
+    def overlaps(self, other: Rate) -> bool:
+        """Whether the two 95 % intervals share a point."""
+        (a, b), (c, d) = self.interval, other.interval
+        return a <= d and c <= b
+
+
+def _stock_collides(task: tuple[str, int, Protocol]) -> bool:
+    return idm_ego_collides(*task)
+
+
+def _suite_collides(task: tuple[RunConfig, str, str, int]) -> bool:
+    config, scenario, iv_policy, seed = task
+    return run_episode(config, scenario, METHOD, iv_policy, seed).outcome == "collision"
+
+
+def compare(
+    scenario: str,
+    episodes: int,
+    root_seed: int,
+    iv_policies: Iterable[str],
+    config: RunConfig,
+    workers: int = 1,
+) -> list[Rate]:
+    """The stock environment of `scenario` with an IDM ego, then `idm-stock`
+    under `config` against each IV policy, on the seeds of episodes 0..n-1 of
+    the root seed (`episode_seed`): one `Rate` per arm, in that order."""
+    seeds = [episode_seed(root_seed, i) for i in range(episodes)]
+    env_id = ANCHORS[scenario]
+    arms = [
+        (
+            f"{env_id} IDM ego",
+            _stock_collides,
+            [(env_id, s, config.protocol) for s in seeds],
+        )
+    ]
+    for iv in iv_policies:
+        tasks = [(config, scenario, iv, s) for s in seeds]
+        arms.append((f"{METHOD} {scenario} iv={iv}", _suite_collides, tasks))
+    with ProcessPoolExecutor(workers) as pool:
+        return [
+            Rate(arm, episodes, sum(pool.map(run, tasks, chunksize=8)))
+            for arm, run, tasks in arms
+        ]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--scenario", choices=sorted(ANCHORS), default="roundabout",
+        help="the scenario and its stock environment (default: roundabout)",
+    )  # fmt: skip
+    parser.add_argument("--episodes", type=int, default=150, help="seeds per arm")
+    parser.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    parser.add_argument(
+        "--iv-policy", action="append", choices=list(IV_POLICIES),
+        help="the suite's IV policy (repeatable; default: reactive and uniform)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--protocol", default=PRESET, help=f"protocol preset (default: {PRESET})"
+    )
+    parser.add_argument("--workers", type=int, default=1, help="processes")
+    parser.add_argument("--out", type=Path, default=None, help="also write JSON here")
+
+
+def check(args) -> RunConfig:
+    """The arguments' mistakes as `ValueError` lines, before any work; the config."""
+    for name in ("episodes", "workers"):
+        if getattr(args, name) < 1:
+            raise ValueError(f"--{name}: must be >= 1, got {getattr(args, name)}")
+    if args.seed < 0:
+        raise ValueError(f"--seed: must be >= 0, got {args.seed}")
+    if args.out is not None and not args.out.parent.is_dir():
+        raise ValueError(f"--out: no such directory {str(args.out.parent)!r}")
+    return load_config(protocol=args.protocol)
+
+
+def main(args, config: RunConfig) -> int:
+    ivs = list(dict.fromkeys(args.iv_policy or ["reactive", "uniform"]))
+    rates = compare(args.scenario, args.episodes, args.seed, ivs, config, args.workers)
+    stock = rates[0]
+    print(f"{'arm':34s} {'n':>5} {'coll':>5} {'CR':>6}  95% Wilson       overlap")
+    for r in rates:
+        low, high = r.interval
+        overlap = "" if r is stock else ("yes" if r.overlaps(stock) else "no")
+        print(
+            f"{r.arm:34s} {r.episodes:5d} {r.collisions:5d} {r.rate:6.1%}  "
+            f"[{low:5.1%}, {high:5.1%}]  {overlap}"
+        )
+    if args.out is not None:
+        record = {
+            "protocol": args.protocol,
+            "seed": args.seed,
+            "arms": [
+                {**asdict(r), "rate": r.rate, "interval": r.interval,
+                 "overlaps_stock": r.overlaps(stock)}
+                for r in rates
+            ],
+        }  # fmt: skip
+        args.out.write_text(json.dumps(record, indent=1) + "\n")
+        print(f"wrote {args.out}")
+    return 0

@@ -17,7 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from repro import reproduce, rundir, show, sweeps
+from repro import anchors, reproduce, rundir, show, sweeps
 from repro.config import SCENARIOS, ConfigError, load_config, protocol_presets
 from repro.engine.iv_policies import IV_POLICIES
 from repro.engine.outcomes import OUTCOMES
@@ -86,6 +86,11 @@ def build_parser() -> argparse.ArgumentParser:
     commands.add_parser("methods", help="list every method with a one-line description")
     commands.add_parser("protocols", help="list the shipped protocol presets")
 
+    anchors.add_arguments(
+        commands.add_parser(
+            "anchor", help="idm-stock beside highway-env's stock env, IDM ego"
+        )
+    )
     reproduce.add_arguments(
         commands.add_parser(
             "reproduce", help="the paper's table, figures and claims, side by side"
@@ -168,6 +173,12 @@ def main(argv: list[str] | None = None) -> int:
             return reproduce.main(args)
         if args.command == "show":
             return show.main(args)
+        if args.command == "anchor":
+            try:
+                config = anchors.check(args)
+            except ValueError as error:
+                raise UsageError(str(error)) from None
+            return anchors.main(args, config)
         config = _validate(args)
         if args.command == "calibrate":
             return _calibrate(args, config)

@@ -114,6 +114,14 @@ class RunConfig:
             if not isinstance(section, expected):
                 raise ConfigError(f"{name}: expected a {expected.__name__}")
         object.__setattr__(self, "scenarios", sections)
+        background = self.protocol.background_vehicles
+        for name, section in sections.items():
+            spawn = getattr(section, "spawn", "conflict")
+            if spawn != "conflict" and background:
+                raise ConfigError(
+                    f"protocol.background_vehicles: must be 0 when {name}.spawn is "
+                    f"{spawn!r} (its traffic is highway-env's), got {background}"
+                )
 
     def scenario(self, name: str):
         """The config section of scenario `name`."""

@@ -29,6 +29,10 @@ from repro.engine.lanes import memoise_coordinates
 from repro.paper import PaperRow
 from repro.schema import Range
 
+SPAWNS = ("conflict", "highway-env")
+"""A scenario section's `spawn`: `conflict` draws the EV and the IV from its
+ranges so that they meet under s00; `highway-env` places the EV, the IV and
+the traffic as highway-env's own environment of the scenario does."""
 TAU_SPEED_S = 1.0 / ControlledVehicle.KP_A  # time constant of highway-env's speed loop
 LENGTH_M = ControlledVehicle.LENGTH
 ViewBounds = tuple[tuple[float, float], tuple[float, float]]
@@ -242,3 +246,13 @@ def add_background(
             enable_lane_change=False,
         )
         road.vehicles.append(vehicle)
+
+
+def add_stock_vehicle(
+    road: Road, lane_index, longitudinal_m: float, speed_mps: float
+) -> IDMVehicle:
+    """A vehicle as highway-env's stock environments spawn theirs: an
+    `IDMVehicle` (lane changes on) made on the lane by `make_on_lane`."""
+    vehicle = IDMVehicle.make_on_lane(road, lane_index, longitudinal_m, speed_mps)
+    road.vehicles.append(vehicle)
+    return vehicle

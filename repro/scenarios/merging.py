@@ -4,6 +4,7 @@ in the right main lane. Actions: EV Merge / Not Merge; IV Accelerate / Decelerat
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from highway_env.envs.merge_env import MergeEnv
@@ -15,15 +16,17 @@ from ego.behaviours import Hold, YieldTo
 from ego.stream import stream_clear
 from repro.scenarios.base import (
     LENGTH_M,
+    SPAWNS,
     Initial,
     Scenario,
     Scene,
     add_background,
+    add_stock_vehicle,
     has_traffic,
     place,
     travel_m,
 )
-from repro.schema import ConfigError, Range, check_ranges
+from repro.schema import ConfigError, Range, check_ranges, choice
 
 
 @dataclass(frozen=True)
@@ -40,11 +43,32 @@ class MergingConfig:
     ev_yield_speed_mps: float = 8.0  # EV "Not Merge": yields, slowing to this
     merge_gap_m: float = 8.0  # EV "Not Merge" changes lane once the IV leads by this
     success_past_x_m: float = 330.0  # episode ends once the EV passes this x
+    spawn: str = "conflict"  # or "highway-env": merge-v0's vehicles (`SPAWNS`)
 
     def __post_init__(self) -> None:
         check_ranges(self, "merging")
+        choice("merging.spawn", self.spawn, SPAWNS)
         if not (self.ev_start_x_m[0] >= 0.0 and self.ev_start_x_m[1] <= 220.0):
             raise ConfigError("merging.ev_start_x_m: must lie within [0, 220] m")
+
+
+@dataclass(frozen=True)
+class StockSpawn:
+    """How highway-env's `MergeEnv._make_vehicles` (merge-v0) places its
+    vehicles: its merging vehicle on the ramp (here the EV), its ego in the
+    right main lane (here the IV), and `others` (x, speed) in a main lane
+    drawn uniformly, x and speed spread uniformly by the half-widths given."""
+
+    ev_x_m: float = 110.0
+    ev_speed_mps: float = 20.0
+    iv_x_m: float = 30.0
+    iv_speed_mps: float = 30.0
+    others: tuple = ((90.0, 29.0), (70.0, 31.0), (5.0, 31.5))
+    position_spread_m: float = 5.0
+    speed_spread_mps: float = 1.0
+
+
+STOCK = StockSpawn()
 
 
 @dataclass
@@ -82,6 +106,11 @@ class Merging(Scenario):
 
     def sample_initial(self, rng, window_s):
         c = self.config
+        if c.spawn == "highway-env":  # merge-v0 draws nothing for these two
+            return Initial(
+                STOCK.ev_x_m, STOCK.ev_speed_mps, STOCK.iv_x_m, STOCK.iv_speed_mps,
+                math.nan,
+            )  # fmt: skip
         ev_x0 = rng.uniform(*c.ev_start_x_m)
         ev_v0 = rng.uniform(*c.ev_speed_mps)
         iv_v0 = rng.uniform(*c.iv_speed_mps)
@@ -108,7 +137,18 @@ class Merging(Scenario):
         add_background(
             road, ("a", "b", 0), initial.iv_start_m, initial.iv_v0_mps, background
         )
+        if self.config.spawn == "highway-env":
+            self._stock_traffic(road)
         return Scene(self, road, ev, iv, initial, self.new_state())
+
+    def _stock_traffic(self, road) -> None:
+        """merge-v0's other vehicles, from the road's generator in its order."""
+        rng = road.np_random
+        for x_m, speed_mps in STOCK.others:
+            lane = ("a", "b", int(rng.randint(2)))
+            x = x_m + rng.uniform(-STOCK.position_spread_m, STOCK.position_spread_m)
+            v = speed_mps + rng.uniform(-STOCK.speed_spread_mps, STOCK.speed_spread_mps)
+            add_stock_vehicle(road, lane, x, v)
 
     def new_state(self) -> MergeProgress:
         return MergeProgress()

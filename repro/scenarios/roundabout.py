@@ -6,6 +6,7 @@ Accelerate / Idle.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,14 +19,17 @@ from ego.behaviours import GiveWay, Hold, YieldTo
 from ego.stream import stream_clear
 from repro.scenarios.base import (
     LENGTH_M,
+    SPAWNS,
+    Initial,
     Scenario,
     Scene,
     add_background,
+    add_stock_vehicle,
     approach_initial,
     has_traffic,
     place,
 )
-from repro.schema import Range, check_ranges
+from repro.schema import Range, check_ranges, choice
 
 
 @dataclass(frozen=True)
@@ -44,9 +48,37 @@ class RoundaboutConfig:
     iv_idle_speed_factor: float = 1.0  # IV "Idle": holds its initial speed times this
     ev_yield_gap_m: float = 6.0  # EV "Decelerate" enters once the IV is this far past
     success_ring_distance_m: float = 20.0  # success: EV this far along the ring
+    spawn: str = "conflict"  # or "highway-env": roundabout-v0's vehicles (`SPAWNS`)
 
     def __post_init__(self) -> None:
         check_ranges(self, "roundabout")
+        choice("roundabout.spawn", self.spawn, SPAWNS)
+
+
+@dataclass(frozen=True)
+class StockSpawn:
+    """How highway-env's `RoundaboutEnv._make_vehicles` (roundabout-v0) places
+    its vehicles: the ego (here the EV) on the south approach, the incoming
+    vehicle (here the IV) in the outer ring lane, two more in the inner lane
+    20 m either side of it and one on the east approach, each with a
+    destination drawn from `destinations`; positions and speeds normal."""
+
+    ev_lane: tuple = ("ser", "ses", 0)
+    ev_longitudinal_m: float = 125.0
+    ev_speed_mps: float = 8.0
+    iv_lane: tuple = ("we", "sx", 1)
+    iv_longitudinal_m: float = 5.0
+    ring_lane: tuple = ("we", "sx", 0)
+    ring_offsets_m: tuple = (20.0, -20.0)
+    entering_lane: tuple = ("eer", "ees", 0)
+    entering_longitudinal_m: float = 50.0
+    speed_mps: float = 16.0
+    position_deviation_m: float = 2.0
+    speed_deviation_mps: float = 2.0
+    destinations: tuple = ("exr", "sxr", "nxr")
+
+
+STOCK = StockSpawn()
 
 
 class Roundabout(Scenario):
@@ -100,6 +132,8 @@ class Roundabout(Scenario):
 
     def sample_initial(self, rng, window_s):
         c = self.config
+        if c.spawn == "highway-env":
+            return self._stock_initial(rng)
         return approach_initial(
             rng, c.ev_distance_to_entry_m, c.ev_speed_mps, c.iv_speed_mps,
             c.conflict_offset_m, c.ev_accelerate_delta_mps,
@@ -122,9 +156,41 @@ class Roundabout(Scenario):
         ev.plan_route_to("nxs")
         iv_edge, iv_s = self._ring_position(-initial.iv_start_m)
         iv = place(road, (*iv_edge, 1), iv_s, initial.iv_v0_mps)
-        iv.plan_route_to("nxr")
+        if self.config.spawn == "highway-env":
+            self._stock_traffic(road, iv)
+        else:
+            iv.plan_route_to("nxr")
         add_background(road, (*iv_edge, 0), iv_s, initial.iv_v0_mps, background)
         return Scene(self, road, ev, iv, initial, self.new_state())
+
+    def _stock_initial(self, rng) -> Initial:
+        """roundabout-v0's ego and incoming vehicle as the EV and the IV; no
+        conflict is arranged (`conflict_offset_m` is NaN)."""
+        spawn = STOCK
+        approach = self.network.get_lane(spawn.ev_lane).length
+        entry = self.network.get_lane(self.ENTRY).length
+        iv_s = spawn.iv_longitudinal_m + rng.normal() * spawn.position_deviation_m
+        iv_v0 = spawn.speed_mps + rng.normal() * spawn.speed_deviation_mps
+        iv_progress = self._ring_start_m[spawn.iv_lane[:2]] + iv_s
+        ev_distance = approach - spawn.ev_longitudinal_m + entry
+        return Initial(ev_distance, spawn.ev_speed_mps, -iv_progress, iv_v0, math.nan)
+
+    def _stock_traffic(self, road, iv) -> None:
+        """roundabout-v0's destinations, behaviour draws and other vehicles,
+        from the road's generator in its order."""
+        spawn, rng = STOCK, road.np_random
+        iv.plan_route_to(str(rng.choice(spawn.destinations)))
+        iv.randomize_behavior()
+        others = [(spawn.ring_lane, s) for s in spawn.ring_offsets_m]
+        for lane, s in [*others, (spawn.entering_lane, spawn.entering_longitudinal_m)]:
+            vehicle = add_stock_vehicle(
+                road,
+                lane,
+                s + rng.normal() * spawn.position_deviation_m,
+                spawn.speed_mps + rng.normal() * spawn.speed_deviation_mps,
+            )
+            vehicle.plan_route_to(str(rng.choice(spawn.destinations)))
+            vehicle.randomize_behavior()
 
     def _ring_position(self, progress_m: float) -> tuple[tuple[str, str], float]:
         """The outer-ring lane and position `progress_m` past the conflict point."""

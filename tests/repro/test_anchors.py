@@ -8,9 +8,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from highway_env.vehicle.behavior import IDMVehicle
+from statsmodels.stats.proportion import proportion_confint
 
-from repro.anchors import ANCHORS, anchor, idm_ego_env
-from repro.config import Protocol
+from repro import cli
+from repro.anchors import ANCHORS, PRESET, Rate, anchor, compare, idm_ego_env
+from repro.config import Protocol, load_config
+from repro.engine.episode import run_episode
+from repro.execution.tasks import episode_seed
 
 SHORT = dataclasses.replace(Protocol(), max_duration_s=3.0)
 
@@ -47,3 +51,48 @@ def test_the_anchor_is_a_pure_function_of_its_seeds():
     assert (first.env_id, first.episodes) == ("roundabout-v0", 2)
     assert 0 <= first.collisions <= 2
     assert first.collision_rate == first.collisions / 2
+
+
+def test_a_rate_has_the_wilson_interval_and_overlap_is_symmetric():
+    low, high = proportion_confint(30, 200, alpha=0.05, method="wilson")
+    rate = Rate("a", 200, 30)
+    assert rate.rate == 0.15
+    assert rate.interval == pytest.approx((low, high))
+    apart, near = Rate("b", 200, 90), Rate("c", 200, 40)
+    assert not rate.overlaps(apart) and not apart.overlaps(rate)
+    assert rate.overlaps(near) and near.overlaps(rate)
+
+
+def test_the_comparison_runs_both_arms_on_the_same_seeds():
+    config = load_config(protocol=PRESET)
+    short = dataclasses.replace(config, protocol=SHORT)
+    rates = compare("roundabout", 2, 0, ["reactive"], short)
+    assert [r.arm for r in rates] == [
+        "roundabout-v0 IDM ego",
+        "idm-stock roundabout iv=reactive",
+    ]
+    seeds = [episode_seed(0, i) for i in range(2)]
+    assert rates[0] == Rate(
+        rates[0].arm, 2, anchor("roundabout-v0", seeds, SHORT).collisions
+    )
+    suite = [
+        run_episode(short, "roundabout", "idm-stock", "reactive", s) for s in seeds
+    ]
+    assert rates[1].collisions == sum(row.outcome == "collision" for row in suite)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--episodes", "0"], "--episodes: must be >= 1, got 0"),
+        (["--workers", "0"], "--workers: must be >= 1"),
+        (["--seed", "-1"], "--seed: must be >= 0"),
+        (["--protocol", "nope"], "protocol: unknown 'nope'"),
+        (["--iv-policy", "nobody"], "--iv-policy"),
+        (["--out", "/no/such/dir/a.json"], "--out: no such directory"),
+    ],
+)
+def test_bad_anchor_arguments_are_one_line_and_exit_2(argv, message, capsys):
+    assert cli.main(["anchor", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and message in err and err.count("\n") == 1
