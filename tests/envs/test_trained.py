@@ -47,12 +47,6 @@ def test_numpy_inference_gives_the_stored_actions(scenario):
     np.testing.assert_array_equal(actions, stored[f"{scenario}/actions"])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the shipped weights and their check file were made before traffic went "
-    "through the EV's perception channel (noise and latency on every vehicle); "
-    "`nox -s train` remakes both, and this test then passes and its mark must go",
-)
 @pytest.mark.parametrize("scenario", ["merging", "roundabout"])
 def test_the_stored_observations_are_the_environments(scenario):
     """The check file's observations are what the environment gives today."""
