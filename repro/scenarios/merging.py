@@ -142,7 +142,7 @@ class Merging(Scenario):
         return Scene(self, road, ev, iv, initial, self.new_state())
 
     def _stock_traffic(self, road) -> None:
-        """merge-v0's other vehicles, from the road's generator in its order."""
+        """merge-v0's other vehicles, drawn in its order from the road's generator."""
         rng = road.np_random
         for x_m, speed_mps in STOCK.others:
             lane = ("a", "b", int(rng.randint(2)))

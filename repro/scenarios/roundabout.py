@@ -177,7 +177,7 @@ class Roundabout(Scenario):
 
     def _stock_traffic(self, road, iv) -> None:
         """roundabout-v0's destinations, behaviour draws and other vehicles,
-        from the road's generator in its order."""
+        drawn from the road's generator."""
         spawn, rng = STOCK, road.np_random
         iv.plan_route_to(str(rng.choice(spawn.destinations)))
         iv.randomize_behavior()
