@@ -117,7 +117,13 @@ def _write_outputs(settings, results: Results, started, load_start) -> dict:
     write_table(rows, out)
 
     # the figures and the claims need the optional extras plots and analysis
-    from repro.reproduce import aggregates, claims, figures, robustness
+    from repro.reproduce import (
+        aggregates,
+        claims,
+        figures,
+        robustness,
+        robustness_figures,
+    )
     from repro.reproduce.report import write_report
 
     figure_paths = figures.write_all(out / "figures", rows, calibration)
@@ -130,7 +136,7 @@ def _write_outputs(settings, results: Results, started, load_start) -> dict:
     if settings.robustness_episodes:
         robust = robustness.robustness_rows(results)
         robustness.write_tables(robust, results, out)
-        figure_paths += robustness.write_figures(robust, results, out)
+        figure_paths += robustness_figures.write_figures(robust, results, out)
         improvements, aggregate_figures = aggregates.write_aggregates(results, out)
         figure_paths += aggregate_figures
     write_report(

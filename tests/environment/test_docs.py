@@ -82,13 +82,15 @@ def test_the_readme_is_short_and_links_the_index():
     assert "(docs/index.md)" in text
 
 
-def test_the_example_sweep_file_is_accepted():
+def test_the_example_sweep_files_are_accepted():
     import tomllib
 
     text = (ROOT / "docs" / "sweeps.md").read_text()
-    (example,) = re.findall(r"^```toml\n(.*?)^```", text, re.M | re.S)
-    sweep = sweep_from_dict(tomllib.loads(example), "example")
+    grid, one_at_a_time = re.findall(r"^```toml\n(.*?)^```", text, re.M | re.S)
+    sweep = sweep_from_dict(tomllib.loads(grid), "example")
     assert len(sweep.cells()) == 2 * 5 * 5 * 2  # scenario x gamma x theta_ev x speeds
+    sweep = sweep_from_dict(tomllib.loads(one_at_a_time), "example")
+    assert len(sweep.cells()) == 2 * (1 + 2 + 1)  # methods x (centre + knob values)
 
 
 def test_every_benchmark_the_docs_name_exists_and_ci_runs_them_all():
