@@ -10,6 +10,7 @@ becomes `Interrupted`, whose message says what was kept and how to resume.
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -105,12 +106,13 @@ def _run(
                 rrd_layout=recording.layout,
                 rrd_run=recording.run,
             )
-        episodes, summaries = {}, {}
+        episodes, summaries, seconds = {}, {}, {}
         workers = backend.workers or os.cpu_count() or 1
         with connected(backend.name, workers, backend.address):
             for point in experiment.points:
                 records = store if store and point.recorded else None
                 where = out_dir / point.name
+                started = time.perf_counter()
                 ran = run_tasks(
                     experiment.tasks(point.name),
                     point.config,
@@ -129,11 +131,12 @@ def _run(
                     on_stats=run_dir.add,
                 )
                 episodes[point.name], summaries[point.name] = ran.rows, ran.summary
+                seconds[point.name] = round(time.perf_counter() - started, 1)
         counts = run_dir.entry["episodes"]
         results = Results(
-            experiment, episodes, summaries, counts["asked"], counts["ran"]
+            experiment, episodes, summaries, counts["asked"], counts["ran"], seconds
         )
-        run_dir.note(episode_errors=results.errors)
+        run_dir.note(episode_errors=results.errors, point_wall_time_s=seconds)
         if write:
             write(results, run_dir)
     return results

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -95,6 +95,9 @@ class Results:
     summaries: Mapping[str, tuple[CellResult, ...]]  # point -> one per cell
     episodes_asked: int  # by this invocation, kept or run
     episodes_run: int  # run by this invocation
+    wall_time_s: Mapping[str, float] = field(default_factory=dict)
+    """Point -> this invocation's wall time running its episodes (resumed
+    episodes cost nothing)."""
 
     def result(self, point: str, key: Key) -> CellResult:
         """The summary of the cell `key` = (scenario, method, IV policy) at `point`."""

@@ -63,6 +63,23 @@ def _manifest(settings, results, started, run_rrd) -> dict:
     }
 
 
+SECTIONS = {"episodes": "paper grid and calibration"}
+"""A point's section name in the timings; the others are the robustness
+presets' (`robustness/<preset>...`)."""
+
+
+def section_times(wall_time_s, outputs_s: float) -> dict[str, float]:
+    """This invocation's wall time per section, in running order: the paper's
+    grid with its calibration, the robustness section per preset (its
+    calibration and its arms), then writing the tables, figures and report."""
+    sections: dict[str, float] = {}
+    for point, seconds in wall_time_s.items():
+        name = SECTIONS.get(point) or "robustness, " + point.split("/")[1]
+        sections[name] = round(sections.get(name, 0.0) + seconds, 1)
+    sections["tables, figures and report"] = round(outputs_s, 1)
+    return sections
+
+
 def _recordings(paths) -> int:
     """How many episode recordings the files hold (read from their footers)."""
     if not paths:

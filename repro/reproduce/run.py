@@ -27,7 +27,7 @@ from repro.extras import require_for
 from repro.methods import get_method
 from repro.reproduce.cells import Cell, all_cells, robustness_cells, robustness_points
 from repro.reproduce.cli import ReproduceError, Settings, settings_from_args
-from repro.reproduce.manifest import _manifest
+from repro.reproduce.manifest import _manifest, section_times
 from repro.reproduce.table import ResultRow, table_rows, write_table
 from repro.rundir import files
 from repro.rundir.identity import OPTIONS
@@ -110,6 +110,7 @@ def run(settings: Settings, *, progress: bool | None = None) -> dict:
 
 def _write_outputs(settings, results: Results, started, load_start) -> dict:
     """Every output of the reproduction from its `Results`; its manifest record."""
+    writing = time.perf_counter()
     out = settings.out
     calibration = results.calibration(MAIN)
     files.write_json(out / "calibration.json", calibration.to_dict())
@@ -153,6 +154,9 @@ def _write_outputs(settings, results: Results, started, load_start) -> dict:
         "start": load_start[0],
         "end": os.getloadavg()[0],
     }
+    manifest["sections_s"] = section_times(
+        results.wall_time_s, time.perf_counter() - writing
+    )
     manifest["timings"] = decision_timings()
     return manifest
 
@@ -230,7 +234,8 @@ def main(args: argparse.Namespace) -> int:
         )
     print(
         f"wall time {manifest['wall_time_s']:.0f} s for {manifest['episodes']} "
-        f"episodes ({manifest['episodes_run']} run by this invocation)"
+        f"episodes ({manifest['episodes_run']} run by this invocation): "
+        + ", ".join(f"{name} {s:.0f} s" for name, s in manifest["sections_s"].items())
     )
     if manifest["episode_errors"]:
         print(

@@ -237,6 +237,19 @@ def test_manifest_has_what_a_rerun_needs(quick):
     assert manifest["episodes"] == _episodes_in_all()
     assert manifest["episodes_run"] == manifest["episodes"]  # a fresh run
     assert manifest["timings"]["qg-g4_decision_us"] > 0
+    points = invocations[0]["point_wall_time_s"]  # one per point (keys sorted)
+    assert "episodes" in points and len(points) == 1 + len(PRESETS) + len(ARMS)
+    sections = manifest["sections_s"]
+    assert set(sections) == {
+        "paper grid and calibration",
+        *(f"robustness, {preset}" for preset in PRESETS),
+        "tables, figures and report",
+    }
+    assert sections["paper grid and calibration"] == points["episodes"] > 0
+    for preset in PRESETS:
+        arms = [s for p, s in points.items() if p.startswith(f"robustness/{preset}")]
+        assert sections[f"robustness, {preset}"] == pytest.approx(sum(arms), abs=0.1)
+    assert sections["tables, figures and report"] > 0
 
 
 def test_one_rrd_per_cell_with_its_episodes_and_a_run_rrd(quick):
