@@ -108,7 +108,8 @@ def test_the_faceted_sweep_figure_keeps_its_titles_whole():
     """The example of docs/sweeps.md: two scenario columns, a facet over a
     run-config axis whose values are long."""
     text = (DOCS / "sweeps.md").read_text()
-    (example,) = re.findall(r"^```toml\n(.*?)^```", text, re.M | re.S)
+    examples = re.findall(r"^```toml\n(.*?)^```", text, re.M | re.S)
+    (example,) = [e for e in examples if "facet =" in e]  # the grid's, not [vary]'s
     sweep = sweep_from_dict(tomllib.loads(example), "example")
     assert cut_off(sweep_figures.draw(sweep, _records(sweep))) == []
 
