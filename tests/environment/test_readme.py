@@ -40,6 +40,9 @@ SKIP = {  # the start of a command -> why the doc test does not run it
     "episodes; `python -m repro reproduce --quick` below is that run here",
     "nox -s lint tests": "every check of CI (.ci/run), this test among them",
     "rerun ": "opens the Rerun viewer: needs a display",
+    "nox -s bench": "builds an environment and runs minutes of benchmark rounds",
+    "/usr/bin/time -v python -m repro reproduce": "a reproduction of tens of "
+    "thousands of episodes; `python -m repro reproduce --quick` is run instead",
 }
 TINY = (  # (pattern, replacement): the sizes the commands run at here
     (r"--episodes \d+", "--episodes 6"),
