@@ -112,13 +112,7 @@ class FastSineLane(_Queries, SineLane):
     _scalars = FastStraightLane._scalars
 
     def local_coordinates(self, position) -> tuple[float, float]:
-        try:
-            x, y = position.tolist()
-        except AttributeError:
-            x, y = xy(position)
-        dx, dy = x - self._sx, y - self._sy
-        s = dx * self._ux + dy * self._uy
-        r = dx * self._lx + dy * self._ly
+        s, r = FastStraightLane.local_coordinates(self, position)
         return s, r - self.amplitude * math.sin(self.pulsation * s + self.phase)
 
     def heading_at(self, longitudinal: float) -> float:
