@@ -63,18 +63,20 @@ def _manifest(settings, results, started, run_rrd) -> dict:
     }
 
 
-SECTIONS = {"episodes": "paper grid and calibration"}
-"""A point's section name in the timings; the others are the robustness
-presets' (`robustness/<preset>...`)."""
+GRID = "paper grid and calibration"
+"""The section of the main point: the paper's grid, the intersection and the
+calibration."""
 
 
 def section_times(wall_time_s, outputs_s: float) -> dict[str, float]:
     """This invocation's wall time per section, in running order: the paper's
     grid with its calibration, the robustness section per preset (its
-    calibration and its arms), then writing the tables, figures and report."""
+    calibration and its arms, `cells.robustness_points`: under
+    `robustness/<preset>`), then writing the tables, figures and report."""
     sections: dict[str, float] = {}
     for point, seconds in wall_time_s.items():
-        name = SECTIONS.get(point) or "robustness, " + point.split("/")[1]
+        within = point.split("/")
+        name = f"robustness, {within[1]}" if within[0] == "robustness" else GRID
         sections[name] = round(sections.get(name, 0.0) + seconds, 1)
     sections["tables, figures and report"] = round(outputs_s, 1)
     return sections

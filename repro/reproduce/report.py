@@ -1,4 +1,9 @@
-"""report.html: one self-contained page with the table, the claims and the figures."""
+"""report.html: one self-contained page with the table, the claims and the figures.
+
+Past 300 lines for one reason: the page is one document, and each of its
+sections (measures, claims, robustness, aggregates, sweeps, decoherence) is a
+short function beside the others.
+"""
 
 from __future__ import annotations
 

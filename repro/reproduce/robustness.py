@@ -14,6 +14,10 @@ fitted rates can change, each rate with its z (`out_of_sample`), in the arm of
 the fit's loop (`FITTED_ARM`).
 Outputs: `robustness.csv` and `robustness.md`; its figures are
 `robustness_figures`'s.
+
+Past 300 lines for one reason: the section's rows, its ranking tests, what
+QG-G4 adds, the out-of-sample check and the tables that print them are one
+section's analysis, read together.
 """
 
 from __future__ import annotations
