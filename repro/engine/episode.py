@@ -16,6 +16,7 @@ trace is the next to move into a module of its own.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
@@ -314,11 +315,34 @@ def episode_loop(
 def _went_safely(config: RunConfig, scenario: str, iv_policy: str, seed: int) -> bool:
     """The ground truth for an EV that yielded: the same episode (seed, IV policy,
     protocol) with the EV going at every decision ends without a collision. The
-    safety layer is off in that replay: it would veto the going it is to judge."""
-    unguarded = dataclasses.replace(
-        config, safety=dataclasses.replace(config.safety, surrogate="off")
+    safety layer is off in that replay: it would veto the going it is to judge.
+    The replay does not depend on the method that yielded, so every method of a
+    cell's seed shares it (`_go_is_safe`)."""
+    unguarded = dataclasses.replace(config.safety, surrogate="off")
+    return _go_is_safe(
+        config.protocol,
+        tuple(config.scenarios.items()),
+        config.uncertainty,
+        config.estimate,
+        unguarded,
+        scenario,
+        iv_policy,
+        seed,
     )
-    go = run_episode(unguarded, scenario, forced_name(GO), iv_policy, seed)
+
+
+REPLAYS_REMEMBERED = 1 << 14  # replays a process keeps: a few per seed and scenario
+
+
+@functools.lru_cache(maxsize=REPLAYS_REMEMBERED)
+def _go_is_safe(
+    protocol, scenarios, uncertainty, estimate, safety, scenario, iv_policy, seed
+) -> bool:
+    """Whether the forced-go episode of this config (given by its frozen parts,
+    so that it can be a key) and seed ends without a collision: a pure
+    function of its arguments, run once per process."""
+    config = RunConfig(protocol, dict(scenarios), uncertainty, estimate, safety)
+    go = run_episode(config, scenario, forced_name(GO), iv_policy, seed)
     return go.outcome != "collision"
 
 

@@ -1,6 +1,7 @@
 """Lane queries made cheaper around highway-env's own: a memo of each lane's
-`local_coordinates` per exact position, and the closest-lane search pruned to
-the lanes a vehicle can have reached, with a lower bound per lane type.
+`local_coordinates` per exact position, and the closest-lane search pruned
+with a lower bound per lane type, over the lanes a vehicle can have reached
+(the actors) or over every lane (the traffic, as highway-env searches).
 
 Every answer equals highway-env's (tests/repro/engine/test_lane_search.py,
 test_coordinates_memo.py); only the work is less.
@@ -58,6 +59,7 @@ def _memoised(local_coordinates):
 
 TIE_MARGIN_M = 1e-3  # a lane is skipped only if its bound beats the best by this
 _REACHABLE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_EVERY: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def closest_lane(network: RoadNetwork, current: LaneIndex, position, heading):
@@ -65,10 +67,29 @@ def closest_lane(network: RoadNetwork, current: LaneIndex, position, heading):
 
     The candidates are the lanes of the current road and of the roads after it,
     in that order; the result is the first minimum of `distance_with_heading`.
-    A lane whose lower bound (`_lower_bound`) exceeds the best distance found,
-    plus a margin far above rounding, cannot be that minimum and is skipped.
     """
     candidates = _reachable(network, current)
+    return _first_minimum(
+        candidates, _distances(network, candidates, current, position, heading)
+    )
+
+
+def closest_lane_anywhere(network: RoadNetwork, current: LaneIndex, position, heading):
+    """`RoadNetwork.get_closest_lane_index`: the first minimum of
+    `distance_with_heading` over every lane of the network, in its order, with
+    the search started from `current` so that far lanes are skipped."""
+    candidates = _every_lane(network)
+    distances = _distances(network, candidates, current, position, heading)
+    if any(d != d for d in distances.values()):  # NaN: highway-env's argmin decides
+        return RoadNetwork.get_closest_lane_index(network, position, heading)
+    return _first_minimum(candidates, distances)
+
+
+def _distances(network, candidates, current, position, heading) -> dict:
+    """`distance_with_heading` of `current` and of each candidate (index, lane,
+    bound) that can be the closest: a lane whose lower bound (`_lower_bound`)
+    exceeds the best distance found, plus a margin far above rounding, cannot
+    be that minimum and is skipped."""
     x, y = position.tolist()
     best = network.get_lane(current).distance_with_heading(position, heading)
     distances = {current: best}
@@ -80,8 +101,13 @@ def closest_lane(network: RoadNetwork, current: LaneIndex, position, heading):
         distance = distances[index] = lane.distance_with_heading(position, heading)
         if distance < best:
             best = distance
+    return distances
+
+
+def _first_minimum(candidates, distances: dict) -> LaneIndex:
+    """The first candidate, in their order, at the least of `distances`."""
     if len(distances) == 1:
-        return current
+        return next(iter(distances))
     return min(
         (index for index, _, _ in candidates if index in distances),
         key=distances.__getitem__,
@@ -103,6 +129,21 @@ def _reachable(network: RoadNetwork, current: LaneIndex) -> tuple:
             for index, lane in zip(indexes, lanes, strict=True)
         )
     return table[current]
+
+
+def _every_lane(network: RoadNetwork) -> tuple:
+    """(index, lane, bound) of every lane of the network, in its graph's order."""
+    if network not in _EVERY:
+        _EVERY[network] = tuple(
+            (index, lane, _lower_bound(lane))
+            for index, lane in (
+                ((_from, _to, i), lane)
+                for _from, roads in network.graph.items()
+                for _to, lanes in roads.items()
+                for i, lane in enumerate(lanes)
+            )
+        )
+    return _EVERY[network]
 
 
 def _lower_bound(lane) -> Callable[[float, float], float] | None:

@@ -1,6 +1,7 @@
 """highway-env's vehicle models with their per-step arithmetic on floats.
 
-The kinematic bicycle (`Vehicle.step`), the lane-following and speed control
+The kinematic bicycle (`Vehicle.step`), the traffic's `IDMVehicle.act` and
+lane search (`Vehicle.on_state_update`), the lane-following and speed control
 (`ControlledVehicle.steering_control`), IDM (`IDMVehicle.acceleration`,
 `desired_gap`), the neighbour search (`Road.neighbour_vehicles`) and the
 collision pre-check (`RoadObject._is_colliding`'s distance test) perform the
@@ -21,6 +22,7 @@ from highway_env.vehicle.objects import Landmark
 
 from repro.engine.actors import ActorVehicle
 from repro.engine.fast.lanes import wrap_to_pi, xy
+from repro.engine.lanes import closest_lane_anywhere
 
 _EPS = 1e-2  # highway_env.utils.not_zero's
 _QUARTER = math.pi / 4  # steering_control's bound on the heading command
@@ -41,6 +43,43 @@ def clip(x: float, low: float, high: float) -> float:
 class FastIDMVehicle(IDMVehicle):
     """highway-env's `IDMVehicle` (the background traffic) with its per-step
     methods on floats."""
+
+    def act(self, action=None) -> None:
+        """`IDMVehicle.act` (MOBIL, steering, IDM behind the current and the
+        target lane's leaders) with its two clips on floats."""
+        if self.crashed:
+            return
+        self.follow_road()
+        if self.enable_lane_change:
+            self.change_lane_policy()
+        bound = self.MAX_STEERING_ANGLE
+        steering = clip(self.steering_control(self.target_lane_index), -bound, bound)
+        front, rear = self.road.neighbour_vehicles(self, self.lane_index)
+        acceleration = self.acceleration(self, front, rear)
+        if self.lane_index != self.target_lane_index:
+            front, rear = self.road.neighbour_vehicles(self, self.target_lane_index)
+            acceleration = min(acceleration, self.acceleration(self, front, rear))
+        acceleration = clip(acceleration, -self.ACC_MAX, self.ACC_MAX)
+        Vehicle.act(self, {"steering": steering, "acceleration": acceleration})
+
+    def on_state_update(self) -> None:
+        """`Vehicle.on_state_update`: the closest lane of the whole network,
+        its search pruned (`closest_lane_anywhere`)."""
+        road = self.road
+        if not road:
+            return
+        network = road.network
+        if self.lane_index is None:
+            self.lane_index = network.get_closest_lane_index(
+                self.position, self.heading
+            )
+        else:
+            self.lane_index = closest_lane_anywhere(
+                network, self.lane_index, self.position, self.heading
+            )
+        self.lane = network.get_lane(self.lane_index)
+        if road.record_history:
+            self.history.appendleft(self.create_from(self))
 
     def step(self, dt: float) -> None:
         """`IDMVehicle.step`: the timer, then `Vehicle.step`."""
@@ -136,6 +175,8 @@ class FastActorVehicle(FastIDMVehicle, ActorVehicle):
         if self.speed < 0.0:
             self.speed = 0.0
 
+    act = ActorVehicle.act
+    on_state_update = ActorVehicle.on_state_update
     handle_collisions = ActorVehicle.handle_collisions
 
 

@@ -129,8 +129,9 @@ def _twin_scenes(scenario: str, seed: int):
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
 def test_every_vehicle_model_equals_highway_envs(scenario):
-    """Steering and speed control, IDM, the neighbour search and one integration
-    step, from the same random states of every vehicle of a scene with traffic."""
+    """Steering and speed control, IDM, the neighbour search, each vehicle's act
+    (the traffic's MOBIL among it) and one integration step with its lane
+    search, from the same random states of every vehicle of a scene with traffic."""
     rng = np.random.default_rng(2)
     scene, fast = _twin_scenes(scenario, 3)
     network = scene.road.network
@@ -152,6 +153,8 @@ def test_every_vehicle_model_equals_highway_envs(scenario):
                 target_speed=float(rng.uniform(0.0, 25.0)),
                 lane_index=lane_index,
                 target_lane_index=lanes[rng.integers(len(lanes))],
+                timer=float(rng.uniform(0.0, 2.0)),
+                enable_lane_change=bool(rng.integers(2)),
                 action={
                     "steering": float(rng.uniform(-1.2, 1.2)),
                     "acceleration": float(rng.uniform(-6.0, 6.0)),
@@ -179,6 +182,14 @@ def test_every_vehicle_model_equals_highway_envs(scenario):
             )
             assert _equal(
                 float(other.desired_gap(other, stop)), float(one.desired_gap(one, stop))
+            )
+        for one, other in zip(scene.road.vehicles, fast.road.vehicles, strict=True):
+            one.act()
+            other.act()
+            assert other.target_lane_index == one.target_lane_index
+            assert _equal_all(
+                [float(other.action[k]) for k in ("steering", "acceleration")],
+                [float(one.action[k]) for k in ("steering", "acceleration")],
             )
         for one, other in zip(scene.road.vehicles, fast.road.vehicles, strict=True):
             one.step(1 / 15)

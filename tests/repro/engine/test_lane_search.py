@@ -1,11 +1,13 @@
-"""The actor's lane search picks the lane highway-env's closest-lane rule picks."""
+"""The actors' and the traffic's lane searches pick the lane highway-env's
+closest-lane rule picks."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from repro.engine.lanes import closest_lane
+from repro.engine.fast.lanes import fast_network
+from repro.engine.lanes import closest_lane, closest_lane_anywhere
 from repro.scenarios import SCENARIO_CLASSES
 
 
@@ -49,6 +51,39 @@ def test_the_pruned_search_agrees_with_the_full_one(scenario):
     assert checked == 150 * len(indexes)
 
 
+@pytest.mark.parametrize("engine", ["highway-env", "fast"])
+@pytest.mark.parametrize("scenario", sorted(SCENARIO_CLASSES))
+def test_the_pruned_search_of_the_whole_network_is_highway_envs(scenario, engine):
+    """Started from any lane, it returns `get_closest_lane_index`'s answer, at
+    random points near every lane (on both engines' lanes)."""
+    network = SCENARIO_CLASSES[scenario].make_network()
+    if engine == "fast":
+        network = fast_network(network)
+    rng = np.random.default_rng(1)
+    indexes = [
+        (a, b, i)
+        for a, roads in network.graph.items()
+        for b, lanes in roads.items()
+        for i in range(len(lanes))
+    ]
+    for near in indexes:
+        lane = network.get_lane(near)
+        for _ in range(40):
+            s = rng.uniform(-15.0, lane.length + 15.0)
+            position = np.asarray(lane.position(s, rng.uniform(-10.0, 10.0)), float)
+            heading = lane.heading_at(s) + rng.normal(0.0, 0.6)
+            expected = network.get_closest_lane_index(position, heading)
+            start = indexes[rng.integers(len(indexes))]
+            assert closest_lane_anywhere(network, start, position, heading) == expected
+
+
+def test_a_nan_position_gets_highway_envs_answer():
+    network = SCENARIO_CLASSES["merging"].make_network()
+    position = np.array([np.nan, 0.0])
+    expected = network.get_closest_lane_index(position, 0.0)
+    assert closest_lane_anywhere(network, ("b", "c", 1), position, 0.0) == expected
+
+
 def test_a_tie_goes_to_the_first_lane_in_order():
     network = SCENARIO_CLASSES["merging"].make_network()
     # Halfway between the two main lanes, heading along them: both are 2 m off.
@@ -58,3 +93,4 @@ def test_a_tie_goes_to_the_first_lane_in_order():
     heading = lanes[0].heading_at(50.0)
     assert _reference(network, current, position, heading) == ("a", "b", 0)
     assert closest_lane(network, current, position, heading) == ("a", "b", 0)
+    assert closest_lane_anywhere(network, current, position, heading) == ("a", "b", 0)

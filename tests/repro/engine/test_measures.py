@@ -4,13 +4,14 @@ unnecessary yield on simulated episodes of every scenario."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from repro.config import RunConfig
-from repro.engine.episode import run_episode
+from repro.config import RunConfig, load_config
+from repro.engine.episode import _go_is_safe, run_episode
 from repro.engine.measures import (
     following_ttc_s,
     in_lane_of,
@@ -18,6 +19,7 @@ from repro.engine.measures import (
     pet_s,
     ttc_s,
 )
+from repro.engine.safety import Safety
 from repro.execution.tasks import episode_seed
 from repro.methods.forced import forced_name
 from repro.scenarios import SCENARIO_CLASSES, get_scenario
@@ -194,3 +196,35 @@ def test_a_yield_is_unnecessary_exactly_when_the_same_episode_going_is_safe(name
         go = run_episode(CONFIG, name, forced_name(0), "uniform", row.seed)
         expected = row.ev_action == 1 and go.outcome != "collision"
         assert row.unnecessary_yield == expected
+
+
+def test_the_replay_of_a_seed_runs_once_for_every_method_and_safety_layer():
+    """Every method that yields on a seed shares that seed's forced-go replay,
+    under either safety layer (the replay runs with it off); another preset
+    runs its own. The shared answers are the ones each replay gives."""
+    _go_is_safe.cache_clear()
+    guarded = dataclasses.replace(CONFIG, safety=Safety(surrogate="ttc"))
+    rows = [r for config in (CONFIG, guarded) for r in _rows_under(config)]
+    yielded = {r.seed for r in rows if r.ev_action == 1}
+    assert len(yielded) >= 2
+    assert _go_is_safe.cache_info().misses == len(yielded)
+    assert _go_is_safe.cache_info().hits == sum(r.ev_action == 1 for r in rows) - len(
+        yielded
+    )
+    for row in rows:
+        go = run_episode(CONFIG, "merging", forced_name(0), "uniform", row.seed)
+        assert row.unnecessary_yield == (
+            row.ev_action == 1 and go.outcome != "collision"
+        )
+    noisy = load_config(None, "uncertain")
+    before = _go_is_safe.cache_info().misses
+    _rows_under(noisy, methods=("cg-epd",))
+    assert _go_is_safe.cache_info().misses > before
+
+
+def _rows_under(config, methods=("idm", "cg-epd", "qg-g4-blind")):
+    return [
+        run_episode(config, "merging", method, "uniform", seed, i)
+        for method in methods
+        for i, seed in enumerate(SEEDS)
+    ]
