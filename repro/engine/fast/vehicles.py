@@ -7,8 +7,10 @@ lane search (`Vehicle.on_state_update`), the lane-following and speed control
 collision pre-check (`RoadObject._is_colliding`'s distance test) perform the
 same IEEE operations in the same order as highway-env's, on Python floats
 instead of two-element arrays (see `repro.engine.fast.lanes` for why the two
-agree). Everything else, MOBIL and the exact polygon test among it, is
-highway-env's own code, run on these faster parts.
+agree). The rectangle test behind the pre-check is highway-env's, skipped
+only when its answer is sure to be "apart" (`repro.engine.fast.collisions`).
+Everything else, MOBIL among it, is highway-env's own code, run on these
+faster parts.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Landmark
 
 from repro.engine.actors import ActorVehicle
+from repro.engine.fast.collisions import clearly_apart
 from repro.engine.fast.lanes import wrap_to_pi, xy
 from repro.engine.lanes import closest_lane_anywhere
 
@@ -165,6 +168,13 @@ class FastIDMVehicle(IDMVehicle):
         ):
             return
         IDMVehicle.handle_collisions(self, other, dt)
+
+    def _is_colliding(self, other, dt: float):
+        """highway-env's, "apart" at once when its rectangle test is sure to
+        say so (`clearly_apart`)."""
+        if clearly_apart(self, other, dt):
+            return False, False, None
+        return IDMVehicle._is_colliding(self, other, dt)
 
 
 class FastActorVehicle(FastIDMVehicle, ActorVehicle):
