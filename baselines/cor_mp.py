@@ -20,7 +20,6 @@ Steps, every policy step:
 
 from __future__ import annotations
 
-import copy
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -30,6 +29,7 @@ from baselines.drivers import LENGTH_M
 from ego.behaviours import Hold, YieldTo
 from ego.policy import Decision, Traits
 from ego.scene import Scene
+from ego.twin import twin
 
 RESOURCES = ("safety", "comfort", "objective", "lane", "energy")
 
@@ -72,31 +72,27 @@ class Prediction:
 
 def predict(scene: Scene, action: int, params: CorMpParameters) -> Prediction:
     """Simulate a copy of `scene` for `horizon_s` with the EV playing `action`."""
-    memo = {
-        id(scene.road.network): scene.road.network,
-        id(scene.scenario): scene.scenario,
-    }
-    twin = copy.deepcopy(scene, memo)
-    behaviour = scene.scenario.ev_behaviour(twin, action)
+    ahead = twin(scene)
+    behaviour = scene.scenario.ev_behaviour(ahead, action)
     if (
         isinstance(behaviour, YieldTo)
         and isinstance(scene.ev.behaviour, YieldTo)
         and scene.ev.behaviour.released
     ):
         behaviour.released = True
-    twin.ev.behaviour = behaviour
-    twin.iv.behaviour = Hold(float(twin.iv.speed))
+    ahead.ev.behaviour = behaviour
+    ahead.iv.behaviour = Hold(float(ahead.iv.speed))
     n = max(1, round(params.horizon_s / params.step_s))
-    rows = [_row(twin)]
+    rows = [_row(ahead)]
     for _ in range(n):
-        twin.road.act()
-        twin.road.step(params.step_s)
-        rows.append(_row(twin))
-        if twin.ev.crashed:
+        ahead.road.act()
+        ahead.road.step(params.step_s)
+        rows.append(_row(ahead))
+        if ahead.ev.crashed:
             break
     columns = [np.asarray(column) for column in zip(*rows, strict=True)]
     return Prediction(
-        np.arange(len(rows)) * params.step_s, *columns[:6], twin.ev.crashed
+        np.arange(len(rows)) * params.step_s, *columns[:6], ahead.ev.crashed
     )
 
 

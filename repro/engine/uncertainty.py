@@ -21,13 +21,13 @@ Motivation and preset values: docs/protocol.md, "Protocols under uncertainty".
 from __future__ import annotations
 
 import collections
-import copy
 import math
 from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
 from ego.behaviours import Hold
+from ego.twin import twin
 from repro.engine.estimate import Estimate, SpeedTrack
 from repro.engine.iv_policies import REACTIVE_ACTION, IvPolicy
 from repro.scenarios import Initial, Scene
@@ -184,11 +184,7 @@ class Perception:
         if self.u.perceives_exactly:
             self._estimate(scene, window_acceleration_mps2)
             return scene
-        memo = {
-            id(scene.road.network): scene.road.network,
-            id(scene.scenario): scene.scenario,
-        }
-        seen = copy.deepcopy(scene, memo)
+        seen = twin(scene)
         vehicles = perceived(seen)
         if self.delay_steps and self.history:
             for vehicle, state in zip(vehicles, self.history[0], strict=True):
