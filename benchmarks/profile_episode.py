@@ -52,23 +52,27 @@ def main() -> None:
     except ConfigError as error:
         parser.error(f"--set: {error}")
     config = with_engine(config, args.engine)
-    seeds = [episode_seed(0, i) for i in range(args.episodes)]
+    n = args.episodes
 
-    def episodes() -> None:
-        for seed in seeds:
-            run_episode(config, args.scenario, args.method, "uniform", seed)
+    def episodes(batch: int) -> None:
+        """Batch `batch` of `n` episodes: each batch has seeds of its own, so
+        that no unnecessary-yield replay is remembered from an earlier one."""
+        for i in range(batch * n, (batch + 1) * n):
+            run_episode(
+                config, args.scenario, args.method, "uniform", episode_seed(0, i)
+            )
 
-    episodes()  # warm-up: imports and per-process caches stay out of the profile
+    episodes(0)  # warm-up: imports and per-process caches stay out of the profile
     start = time.perf_counter()
-    episodes()
+    episodes(1)
     plain = time.perf_counter() - start
     profile = cProfile.Profile()
-    profile.runcall(episodes)
+    profile.runcall(episodes, 2)
     print(
         f"{args.scenario}, {args.method}, {config.protocol.engine} engine, "
-        f"protocol {args.protocol or 'default'} {overrides or ''}, "
-        f"{args.episodes} episodes: "
-        f"{1000 * plain / args.episodes:.1f} ms per episode unprofiled"
+        f"protocol {args.protocol or 'default'}{f' {overrides}' if overrides else ''}, "
+        f"{n} episodes: "
+        f"{1000 * plain / n:.1f} ms per episode unprofiled"
     )
     pstats.Stats(profile).sort_stats("tottime").print_stats(args.top)
 

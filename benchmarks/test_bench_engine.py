@@ -21,13 +21,19 @@ import pytest
 from conftest import WARMUP, rounds, size
 
 from repro.config import ENGINES, load_config, with_engine
-from repro.engine.episode import run_episode
+from repro.engine.episode import _go_is_safe, run_episode
 from repro.execution.runner import run_tasks
 from repro.execution.tasks import episode_seed, grid
+from repro.reproduce.cells import Arm
 
 CONFIG = load_config()
 CONFIGS = {engine: with_engine(CONFIG, engine) for engine in ENGINES}
 SEEDS = [episode_seed(0, i) for i in range(size(20, 2))]
+ARM = Arm("uncertain", "receding", "ttc")  # the robustness section's slowest arm
+ARM_CONFIGS = {
+    engine: with_engine(ARM.config(load_config(None, ARM.preset)), engine)
+    for engine in ENGINES
+}
 SCENARIOS = ("merging", "roundabout", "intersection")
 ROUNDS = rounds(5)
 REFERENCE_STEPS = size(40, 4)  # merge-v0 policy steps per round
@@ -77,6 +83,22 @@ def _summary() -> list[str]:
                 [r[f"{scenario} highway-env"] / r[f"{scenario} fast"] for r in rounds]
             )
             lines.append(f"  {scenario}: fast engine {fast:.2f}x highway-env engine")
+    if "arm" in STATS:
+        rounds = STATS["arm"]
+        lines.append(f"  arm {ARM.label}, qg-g4, {len(SEEDS)} episodes per scenario:")
+        for scenario in ARM_SCENARIOS:
+            rates = {
+                engine: statistics.median([r[f"{scenario} {engine}"] for r in rounds])
+                for engine in ENGINES
+            }
+            ratio = statistics.median(
+                [r[f"{scenario} highway-env"] / r[f"{scenario} fast"] for r in rounds]
+            )
+            lines.append(
+                f"  {scenario}: highway-env {len(SEEDS) / rates['highway-env']:.1f}, "
+                f"fast {len(SEEDS) / rates['fast']:.1f} episodes/s: "
+                f"fast engine {ratio:.2f}x highway-env engine"
+            )
     if {"workers_1", "workers_2"} <= STATS.keys():
         speedup = STATS["workers_1"] / STATS["workers_2"]
         lines.append(f"  runner, 2 workers vs 1: {speedup:.2f}x")
@@ -155,6 +177,34 @@ def test_side_by_side(merge_v0):
         found["merge-v0"] = wall / simulated
         rounds.append(found)
     STATS["side_by_side"] = rounds
+
+
+ARM_SCENARIOS = ("merging", "roundabout")
+
+
+def _arm_episodes(scenario: str, engine: str) -> None:
+    """QG-G4's episodes in the arm, each unnecessary-yield replay run afresh."""
+    _go_is_safe.cache_clear()
+    for seed in SEEDS:
+        run_episode(ARM_CONFIGS[engine], scenario, "qg-g4", "uniform", seed)
+
+
+def test_arm_side_by_side():
+    """Both engines, alternating, under the robustness section's slowest arm
+    (perception noise, two traffic vehicles, a decision every second, the TTC
+    layer): the traffic's models and the collision tests count here."""
+    for engine in ENGINES:  # warm-up
+        _arm_episodes("merging", engine)
+    rounds = []
+    for _ in range(ROUNDS):
+        found = {}
+        for scenario in ARM_SCENARIOS:
+            for engine in ENGINES:
+                start = time.perf_counter()
+                _arm_episodes(scenario, engine)
+                found[f"{scenario} {engine}"] = time.perf_counter() - start
+        rounds.append(found)
+    STATS["arm"] = rounds
 
 
 @pytest.mark.parametrize("workers", [1, 2])
