@@ -27,16 +27,21 @@ def _reference(network, current, position, heading):
     )
 
 
-@pytest.mark.parametrize("scenario", sorted(SCENARIO_CLASSES))
-def test_the_pruned_search_agrees_with_the_full_one(scenario):
-    network = SCENARIO_CLASSES[scenario].make_network()
-    rng = np.random.default_rng(0)
-    indexes = [
+def _indexes(network) -> list:
+    """Every lane index of `network`, in its graph's order."""
+    return [
         (a, b, i)
         for a, roads in network.graph.items()
         for b, lanes in roads.items()
         for i in range(len(lanes))
     ]
+
+
+@pytest.mark.parametrize("scenario", sorted(SCENARIO_CLASSES))
+def test_the_pruned_search_agrees_with_the_full_one(scenario):
+    network = SCENARIO_CLASSES[scenario].make_network()
+    rng = np.random.default_rng(0)
+    indexes = _indexes(network)
     checked = 0
     for current in indexes:
         lane = network.get_lane(current)
@@ -60,12 +65,7 @@ def test_the_pruned_search_of_the_whole_network_is_highway_envs(scenario, engine
     if engine == "fast":
         network = fast_network(network)
     rng = np.random.default_rng(1)
-    indexes = [
-        (a, b, i)
-        for a, roads in network.graph.items()
-        for b, lanes in roads.items()
-        for i in range(len(lanes))
-    ]
+    indexes = _indexes(network)
     for near in indexes:
         lane = network.get_lane(near)
         for _ in range(40):
