@@ -135,13 +135,10 @@ def _every_lane(network: RoadNetwork) -> tuple:
     """(index, lane, bound) of every lane of the network, in its graph's order."""
     if network not in _EVERY:
         _EVERY[network] = tuple(
-            (index, lane, _lower_bound(lane))
-            for index, lane in (
-                ((_from, _to, i), lane)
-                for _from, roads in network.graph.items()
-                for _to, lanes in roads.items()
-                for i, lane in enumerate(lanes)
-            )
+            ((_from, _to, i), lane, _lower_bound(lane))
+            for _from, roads in network.graph.items()
+            for _to, lanes in roads.items()
+            for i, lane in enumerate(lanes)
         )
     return _EVERY[network]
 

@@ -72,14 +72,9 @@ class FastIDMVehicle(IDMVehicle):
         if not road:
             return
         network = road.network
-        if self.lane_index is None:
-            self.lane_index = network.get_closest_lane_index(
-                self.position, self.heading
-            )
-        else:
-            self.lane_index = closest_lane_anywhere(
-                network, self.lane_index, self.position, self.heading
-            )
+        self.lane_index = closest_lane_anywhere(
+            network, self.lane_index, self.position, self.heading
+        )
         self.lane = network.get_lane(self.lane_index)
         if road.record_history:
             self.history.appendleft(self.create_from(self))
