@@ -17,6 +17,8 @@ import math
 from highway_env.road.lane import AbstractLane, CircularLane, SineLane, StraightLane
 from highway_env.road.road import RoadNetwork
 
+from repro.engine.fast.search import LaneSearch
+
 _PI = math.pi
 _TAU = 2 * math.pi
 VEHICLE_LENGTH = AbstractLane.VEHICLE_LENGTH
@@ -154,7 +156,11 @@ FAST_LANES = {
 
 
 class FastNetwork(RoadNetwork):
-    """highway-env's `RoadNetwork` with its lane lookup memoised by index."""
+    """highway-env's `RoadNetwork` with its lane lookup memoised by index, and
+    its closest-lane search compiled (`search`; None if a lane is of another
+    type than straight, sine and circular)."""
+
+    search: LaneSearch | None
 
     def get_lane(self, index):
         try:
@@ -171,11 +177,15 @@ def fast_network(network: RoadNetwork) -> FastNetwork:
     fast = copy.deepcopy(network)
     fast.__class__ = FastNetwork
     fast._lanes = {}
+    every_lane_fast = True
     for roads in fast.graph.values():
         for lanes in roads.values():
             for lane in lanes:
                 kind = FAST_LANES.get(type(lane))
-                if kind is not None:
-                    lane.__class__ = kind
-                    lane._scalars()
+                if kind is None:
+                    every_lane_fast = False
+                    continue
+                lane.__class__ = kind
+                lane._scalars()
+    fast.search = LaneSearch(fast) if every_lane_fast else None
     return fast

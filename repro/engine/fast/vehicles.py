@@ -67,14 +67,19 @@ class FastIDMVehicle(IDMVehicle):
 
     def on_state_update(self) -> None:
         """`Vehicle.on_state_update`: the closest lane of the whole network,
-        its search pruned (`closest_lane_anywhere`)."""
+        searched compiled (`FastNetwork.search`) or pruned
+        (`closest_lane_anywhere`)."""
         road = self.road
         if not road:
             return
         network = road.network
-        self.lane_index = closest_lane_anywhere(
-            network, self.lane_index, self.position, self.heading
-        )
+        search = network.search
+        if search is not None:
+            self.lane_index = search.anywhere(self.position, self.heading)
+        else:
+            self.lane_index = closest_lane_anywhere(
+                network, self.lane_index, self.position, self.heading
+            )
         self.lane = network.get_lane(self.lane_index)
         if road.record_history:
             self.history.appendleft(self.create_from(self))
@@ -180,8 +185,18 @@ class FastActorVehicle(FastIDMVehicle, ActorVehicle):
         if self.speed < 0.0:
             self.speed = 0.0
 
+    def on_state_update(self) -> None:
+        """`ActorVehicle.on_state_update`, searched compiled where the network
+        can be (`FastNetwork.search`)."""
+        network = self.road.network
+        search = network.search
+        if search is None:
+            ActorVehicle.on_state_update(self)
+            return
+        self.lane_index = search.reachable(self.lane_index, self.position, self.heading)
+        self.lane = network.get_lane(self.lane_index)
+
     act = ActorVehicle.act
-    on_state_update = ActorVehicle.on_state_update
     handle_collisions = ActorVehicle.handle_collisions
 
 

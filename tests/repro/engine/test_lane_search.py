@@ -1,12 +1,19 @@
-"""The actors' and the traffic's lane searches pick the lane highway-env's
+"""The actors' and the traffic's lane searches, pruned (`repro.engine.lanes`)
+and compiled (`repro.engine.fast.search`), pick the lane highway-env's
 closest-lane rule picks."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
+from highway_env.road.lane import PolyLaneFixedWidth, StraightLane
+from highway_env.road.road import RoadNetwork
 
+from repro.engine.fast import search
 from repro.engine.fast.lanes import fast_network
+from repro.engine.fast.lanes import wrap_to_pi as float_wrap_to_pi
 from repro.engine.lanes import closest_lane, closest_lane_anywhere
 from repro.scenarios import SCENARIO_CLASSES
 
@@ -77,11 +84,73 @@ def test_the_pruned_search_of_the_whole_network_is_highway_envs(scenario, engine
             assert closest_lane_anywhere(network, start, position, heading) == expected
 
 
+def _near(lane, rng):
+    """A random position near `lane` and a heading near its own there."""
+    s = rng.uniform(-15.0, lane.length + 15.0)
+    position = np.asarray(lane.position(s, rng.uniform(-10.0, 10.0)), float)
+    return position, float(lane.heading_at(s) + rng.normal(0.0, 0.6))
+
+
+@pytest.mark.parametrize("scenario", sorted(SCENARIO_CLASSES))
+def test_the_compiled_distance_is_the_fast_lanes_bit_for_bit(scenario):
+    """Every lane's compiled `distance_with_heading` is the fast lane's (itself
+    highway-env's, tests/repro/engine/test_fast_engine.py), at random points
+    and headings; so is the compiled `wrap_to_pi`, on both signs and far out."""
+    network = fast_network(SCENARIO_CLASSES[scenario].make_network())
+    rng = np.random.default_rng(2)
+    for index in _indexes(network):
+        lane = network.get_lane(index)
+        row = np.asarray(search.lane_row(lane))
+        for _ in range(60):
+            position, heading = _near(lane, rng)
+            heading += rng.choice([0.0, -2 * math.pi, 9.0])
+            x, y = position.tolist()
+            expected = lane.distance_with_heading(position, heading)
+            assert search.distance_with_heading(row, x, y, heading) == expected
+    for angle in rng.normal(0.0, 30.0, 2000).tolist() + [-math.pi, math.pi, 0.0]:
+        assert search.wrap_to_pi(angle) == float_wrap_to_pi(angle)
+
+
+@pytest.mark.parametrize("scenario", sorted(SCENARIO_CLASSES))
+def test_the_compiled_searches_are_highway_envs(scenario):
+    """`anywhere` is `get_closest_lane_index`; `reachable` is the closest-lane
+    rule over the current road and the roads after it."""
+    network = SCENARIO_CLASSES[scenario].make_network()
+    fast = fast_network(network)
+    rng = np.random.default_rng(3)
+    indexes = _indexes(network)
+    for near in indexes:
+        for _ in range(40):
+            position, heading = _near(network.get_lane(near), rng)
+            expected = network.get_closest_lane_index(position, heading)
+            assert fast.search.anywhere(position, heading) == expected
+            current = indexes[rng.integers(len(indexes))]
+            expected = _reference(network, current, position, heading)
+            assert fast.search.reachable(current, position, heading) == expected
+
+
 def test_a_nan_position_gets_highway_envs_answer():
     network = SCENARIO_CLASSES["merging"].make_network()
     position = np.array([np.nan, 0.0])
     expected = network.get_closest_lane_index(position, 0.0)
     assert closest_lane_anywhere(network, ("b", "c", 1), position, 0.0) == expected
+    fast = fast_network(network)
+    assert fast.search.anywhere(position, 0.0) == expected
+    current = ("b", "c", 1)
+    expected = closest_lane(network, current, position, 0.0)
+    assert fast.search.reachable(current, position, 0.0) == expected
+
+
+def test_a_network_with_another_lane_type_is_searched_in_python():
+    network = RoadNetwork()
+    network.add_lane("a", "b", StraightLane([0.0, 0.0], [100.0, 0.0]))
+    network.add_lane(
+        "b", "c", PolyLaneFixedWidth([(100.0, 0.0), (150.0, 5.0), (200.0, 5.0)])
+    )
+    assert fast_network(network).search is None
+    only_fast = RoadNetwork()
+    only_fast.add_lane("a", "b", StraightLane([0.0, 0.0], [100.0, 0.0]))
+    assert fast_network(only_fast).search is not None
 
 
 def test_a_tie_goes_to_the_first_lane_in_order():
@@ -94,3 +163,6 @@ def test_a_tie_goes_to_the_first_lane_in_order():
     assert _reference(network, current, position, heading) == ("a", "b", 0)
     assert closest_lane(network, current, position, heading) == ("a", "b", 0)
     assert closest_lane_anywhere(network, current, position, heading) == ("a", "b", 0)
+    fast = fast_network(network).search
+    assert fast.anywhere(position, heading) == ("a", "b", 0)
+    assert fast.reachable(current, position, heading) == ("a", "b", 0)
