@@ -17,6 +17,7 @@ import math
 from highway_env.road.lane import AbstractLane, CircularLane, SineLane, StraightLane
 from highway_env.road.road import RoadNetwork
 
+from repro.engine.fast.geometry import LaneTable
 from repro.engine.fast.search import LaneSearch
 
 _PI = math.pi
@@ -156,10 +157,12 @@ FAST_LANES = {
 
 
 class FastNetwork(RoadNetwork):
-    """highway-env's `RoadNetwork` with its lane lookup memoised by index, and
-    its closest-lane search compiled (`search`; None if a lane is of another
-    type than straight, sine and circular)."""
+    """highway-env's `RoadNetwork` with its lane lookup memoised by index, its
+    lanes as one table and its closest-lane search compiled (`table` and
+    `search`; None if a lane is of another type than straight, sine and
+    circular)."""
 
+    table: LaneTable | None
     search: LaneSearch | None
 
     def get_lane(self, index):
@@ -187,5 +190,6 @@ def fast_network(network: RoadNetwork) -> FastNetwork:
                     continue
                 lane.__class__ = kind
                 lane._scalars()
-    fast.search = LaneSearch(fast) if every_lane_fast else None
+    fast.table = LaneTable(fast) if every_lane_fast else None
+    fast.search = LaneSearch(fast.table, fast.graph) if fast.table else None
     return fast

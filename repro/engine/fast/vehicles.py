@@ -24,6 +24,7 @@ from highway_env.vehicle.objects import Landmark
 
 from repro.engine.actors import ActorVehicle
 from repro.engine.fast.collisions import clearly_apart
+from repro.engine.fast.control import steering_control as compiled_steering_control
 from repro.engine.fast.lanes import wrap_to_pi, xy
 from repro.engine.lanes import closest_lane_anywhere
 
@@ -104,6 +105,28 @@ class FastIDMVehicle(IDMVehicle):
         self.on_state_update()
 
     def steering_control(self, target_lane_index) -> float:
+        """`ControlledVehicle.steering_control`, compiled on the network's lane
+        table (`repro.engine.fast.control`) or on floats."""
+        table = self.road.network.table
+        if table is None:
+            return self.steering_control_on_floats(target_lane_index)
+        x, y = self.position.tolist()
+        return compiled_steering_control(
+            table.rows,
+            table.row[target_lane_index],
+            x,
+            y,
+            self.heading,
+            self.speed,
+            self.TAU_PURSUIT,
+            self.KP_LATERAL,
+            self.KP_HEADING,
+            self.LENGTH,
+            self.MAX_STEERING_ANGLE,
+        )
+
+    def steering_control_on_floats(self, target_lane_index) -> float:
+        """`ControlledVehicle.steering_control` on floats."""
         lane = self.road.network.get_lane(target_lane_index)
         s, r = lane.local_coordinates(self.position)
         speed = self.speed

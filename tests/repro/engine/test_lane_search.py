@@ -4,16 +4,12 @@ closest-lane rule picks."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 from highway_env.road.lane import PolyLaneFixedWidth, StraightLane
 from highway_env.road.road import RoadNetwork
 
-from repro.engine.fast import search
 from repro.engine.fast.lanes import fast_network
-from repro.engine.fast.lanes import wrap_to_pi as float_wrap_to_pi
 from repro.engine.lanes import closest_lane, closest_lane_anywhere
 from repro.scenarios import SCENARIO_CLASSES
 
@@ -89,26 +85,6 @@ def _near(lane, rng):
     s = rng.uniform(-15.0, lane.length + 15.0)
     position = np.asarray(lane.position(s, rng.uniform(-10.0, 10.0)), float)
     return position, float(lane.heading_at(s) + rng.normal(0.0, 0.6))
-
-
-@pytest.mark.parametrize("scenario", sorted(SCENARIO_CLASSES))
-def test_the_compiled_distance_is_the_fast_lanes_bit_for_bit(scenario):
-    """Every lane's compiled `distance_with_heading` is the fast lane's (itself
-    highway-env's, tests/repro/engine/test_fast_engine.py), at random points
-    and headings; so is the compiled `wrap_to_pi`, on both signs and far out."""
-    network = fast_network(SCENARIO_CLASSES[scenario].make_network())
-    rng = np.random.default_rng(2)
-    for index in _indexes(network):
-        lane = network.get_lane(index)
-        row = np.asarray(search.lane_row(lane))
-        for _ in range(60):
-            position, heading = _near(lane, rng)
-            heading += rng.choice([0.0, -2 * math.pi, 9.0])
-            x, y = position.tolist()
-            expected = lane.distance_with_heading(position, heading)
-            assert search.distance_with_heading(row, x, y, heading) == expected
-    for angle in rng.normal(0.0, 30.0, 2000).tolist() + [-math.pi, math.pi, 0.0]:
-        assert search.wrap_to_pi(angle) == float_wrap_to_pi(angle)
 
 
 @pytest.mark.parametrize("scenario", sorted(SCENARIO_CLASSES))
