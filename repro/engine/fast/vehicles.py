@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from highway_env.road.road import Road
 from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
@@ -26,6 +27,7 @@ from repro.engine.actors import ActorVehicle
 from repro.engine.fast.collisions import clearly_apart
 from repro.engine.fast.control import steering_control as compiled_steering_control
 from repro.engine.fast.lanes import wrap_to_pi, xy
+from repro.engine.fast.neighbours import front_and_rear
 from repro.engine.lanes import closest_lane_anywhere
 
 _EPS = 1e-2  # highway_env.utils.not_zero's
@@ -227,6 +229,31 @@ class FastRoad(Road):
     """highway-env's `Road` with its neighbour search on floats."""
 
     def neighbour_vehicles(self, vehicle, lane_index=None):
+        """`Road.neighbour_vehicles`, compiled on the network's lane table
+        (`repro.engine.fast.neighbours`) or on floats."""
+        table = self.network.table
+        if self.neighbour_vehicles_connected_lanes or table is None:
+            return self.neighbour_vehicles_on_floats(vehicle, lane_index)
+        lane_index = lane_index or vehicle.lane_index
+        if not lane_index:
+            return None, None
+        others = [
+            v
+            for v in self.vehicles + self.objects
+            if v is not vehicle and not isinstance(v, Landmark)
+        ]
+        if not others:
+            return None, None
+        x, y = vehicle.position.tolist()
+        positions = np.array([v.position for v in others], dtype=np.float64)
+        front, rear = front_and_rear(table.rows, table.row[lane_index], x, y, positions)
+        return (
+            others[front] if front >= 0 else None,
+            others[rear] if rear >= 0 else None,
+        )
+
+    def neighbour_vehicles_on_floats(self, vehicle, lane_index=None):
+        """`Road.neighbour_vehicles` on floats."""
         if self.neighbour_vehicles_connected_lanes:
             return Road.neighbour_vehicles(self, vehicle, lane_index)
         lane_index = lane_index or vehicle.lane_index

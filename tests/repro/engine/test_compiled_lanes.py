@@ -1,6 +1,6 @@
 """The compiled lane rows (`repro.engine.fast.geometry`) answer as the fast
-lanes do, and the compiled steering as the float one, bit for bit; those
-answer as highway-env's (tests/repro/engine/test_fast_engine.py)."""
+lanes do, and the compiled steering and neighbour search as the float ones,
+bit for bit; those answer as highway-env's (tests/repro/engine/test_fast_engine.py)."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from highway_env.vehicle.objects import Obstacle
 
 from repro.engine.fast import geometry
 from repro.engine.fast.lanes import fast_network, wrap_to_pi
@@ -67,3 +68,32 @@ def test_the_compiled_steering_is_the_float_one_bit_for_bit(scenario):
             assert vehicle.steering_control(index) == expected
             clipped += abs(expected) == vehicle.MAX_STEERING_ANGLE
     assert clipped > 10
+
+
+@pytest.mark.parametrize("scenario", sorted(SCENARIO_CLASSES))
+def test_the_compiled_neighbour_search_is_the_float_one(scenario):
+    """On random roads of eight vehicles and an obstacle, some of them level
+    with each other, the vehicles ahead and behind along every lane are the
+    float search's, itself highway-env's (test_fast_engine.py)."""
+    network = fast_network(SCENARIO_CLASSES[scenario].make_network())
+    indexes = network.table.indexes
+    rng = np.random.default_rng(5)
+    found = 0
+    for _ in range(15):
+        road = FastRoad(network)
+        for _ in range(8):
+            lane = network.get_lane(indexes[rng.integers(len(indexes))])
+            s = float(rng.uniform(-3.0, lane.length + 3.0))
+            position = lane.position(s, rng.uniform(-3.0, 3.0))
+            road.vehicles.append(FastIDMVehicle(road, position, 0.0, 10.0))
+        twin = road.vehicles[-1]
+        road.vehicles.append(FastIDMVehicle(road, twin.position.copy(), 0.0, 10.0))
+        road.objects.append(Obstacle(road, road.vehicles[0].position + 2.0))
+        for vehicle in road.vehicles:
+            vehicle.lane_index = network.search.anywhere(vehicle.position, 0.0)
+            for index in [None, *indexes]:
+                expected = road.neighbour_vehicles_on_floats(vehicle, index)
+                got = road.neighbour_vehicles(vehicle, index)
+                assert got[0] is expected[0] and got[1] is expected[1]
+                found += sum(v is not None for v in expected)
+    assert found > 1000
