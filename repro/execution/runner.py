@@ -159,12 +159,59 @@ def _ray():
 
 @contextlib.contextmanager
 def connected(backend: str, workers: int, address: str | None):
-    """Hold one Ray connection across several runs (nothing for local)."""
-    if backend != "ray":
-        yield
+    """Hold one Ray connection, or the local worker processes, across several
+    runs: a local pool started for one run is kept for the next ones of the
+    block, with what its workers have imported and remembered (the
+    unnecessary-yield replays, `repro.engine.episode._go_is_safe`)."""
+    if backend == "ray":
+        with _ray().session(workers, address):
+            yield
         return
-    with _ray().session(workers, address):
+    pools: dict[tuple, cf.ProcessPoolExecutor] = {}
+    _SHARED.append(pools)
+    try:
         yield
+    finally:
+        _SHARED.remove(pools)
+        for pool in pools.values():
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+_SHARED: list[dict[tuple, cf.ProcessPoolExecutor]] = []  # the open `connected` blocks
+
+
+def _new_pool(workers: int, recycle: int | None) -> cf.ProcessPoolExecutor:
+    return cf.ProcessPoolExecutor(
+        workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        max_tasks_per_child=recycle,
+        # Ctrl-C reaches the whole process group: only the driver acts on it
+        initializer=signal.signal,
+        initargs=(signal.SIGINT, signal.SIG_IGN),
+    )
+
+
+@contextlib.contextmanager
+def _pool(workers: int, recycle: int | None) -> Iterator[cf.ProcessPoolExecutor]:
+    """A process pool for one run: the open `connected` block's (started on
+    first use, and dropped if the run stops early), else one of its own."""
+    shared = _SHARED[-1] if _SHARED else None
+    key = (workers, recycle)
+    if shared is None or key not in shared:
+        pool = _new_pool(workers, recycle)
+        if shared is not None:
+            shared[key] = pool
+    else:
+        pool = shared[key]
+    finished = False
+    try:
+        yield pool
+        finished = True
+    finally:  # stopped early (Ctrl-C, an error): drop the chunks not started
+        if shared is None or not finished:
+            if shared is not None:
+                del shared[key]
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 def execute_local(
@@ -177,36 +224,27 @@ def execute_local(
     """Yield finished chunks; at most 2 x workers chunks are in flight.
 
     `on_workers` is told how many processes run them (at most one per chunk).
+    Inside a `connected` block the processes are kept for the block's next run.
     """
     pieces = list(chunks(tasks, CHUNK_EPISODES))
-    workers = min(workers, len(pieces))
+    busy = min(workers, len(pieces))
     if on_workers:
-        on_workers(workers)
-    if workers <= 1:
+        on_workers(busy)
+    if busy <= 1:
         for chunk in pieces:
             yield run_chunk(config, chunk, recorder_factory)
         return
-    context = multiprocessing.get_context("spawn")
     recycle = RECYCLE_CHUNKS if recorder_factory else None
-    pool = cf.ProcessPoolExecutor(
-        workers,
-        mp_context=context,
-        max_tasks_per_child=recycle,
-        # Ctrl-C reaches the whole process group: only the driver acts on it
-        initializer=signal.signal,
-        initargs=(signal.SIGINT, signal.SIG_IGN),
-    )
-    try:
+    # a pool starts its processes as chunks need them: at most `busy` here
+    with _pool(workers, recycle) as pool:
         pending: set[cf.Future] = set()
         for chunk in pieces:
             pending.add(pool.submit(run_chunk, config, chunk, recorder_factory))
-            if len(pending) >= 2 * workers:
+            if len(pending) >= 2 * busy:
                 finished, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
                 yield from (future.result() for future in finished)
         for future in cf.as_completed(pending):
             yield future.result()
-    finally:  # stopped early (Ctrl-C, an error): drop the chunks not started
-        pool.shutdown(wait=True, cancel_futures=True)
 
 
 class _progress_bar:

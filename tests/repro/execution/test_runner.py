@@ -9,7 +9,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from repro.config import load_config
-from repro.execution.runner import run_tasks
+from repro.execution import runner
+from repro.execution.runner import connected, execute_local, run_tasks
 from repro.execution.tasks import Task, episode_seed, grid
 
 CONFIG = load_config()
@@ -171,3 +172,29 @@ def test_a_permission_error_during_a_part_write_leaves_the_run_resumable(
     monkeypatch.undo()
     run_tasks(TASKS, CONFIG, tmp_path, workers=1, resume=True)
     assert same_table(pq.read_table(tmp_path / "episodes.parquet"), reference)
+
+
+def test_runs_in_one_connected_block_share_its_worker_processes(tmp_path, same_table):
+    """The second run of a block reuses the first run's pool (the same worker
+    processes) and gives the table a run on its own gives; a run stopped early
+    drops the pool, and the block's end shuts the rest."""
+    tasks = grid(["merging"], ["cg-epd", "qg-g4-blind"], ["uniform"], 20, 7)
+    run_tasks(tasks, CONFIG, tmp_path / "alone", workers=2)
+    with connected("local", 2, None):
+        run_tasks(tasks[:40], CONFIG, tmp_path / "first", workers=2)
+        (pool,) = runner._SHARED[-1].values()
+        processes = set(pool._processes)
+        run_tasks(tasks, CONFIG, tmp_path / "second", workers=2)
+        assert runner._SHARED[-1] == {(2, None): pool}
+        assert set(pool._processes) == processes and len(processes) == 2
+        stopped = execute_local(tasks, CONFIG, 2, None)
+        next(stopped)
+        stopped.close()
+        assert runner._SHARED[-1] == {}
+        run_tasks(tasks[:40], CONFIG, tmp_path / "third", workers=2)
+        (fresh,) = runner._SHARED[-1].values()
+        assert fresh is not pool
+    assert runner._SHARED == []
+    with pytest.raises(RuntimeError, match="shutdown"):
+        fresh.submit(int)
+    assert same_table(_table(tmp_path / "alone"), _table(tmp_path / "second"))
