@@ -18,6 +18,7 @@ EXTRAS = {
     "gymnasium": "sim",
     "tqdm": "sim",
     "statsmodels": "sim",
+    "numba": "sim",
     "scipy": "analysis",
     "rerun": "rerun",
     "matplotlib": "plots",
