@@ -172,7 +172,7 @@ def connected(backend: str, workers: int, address: str | None):
     try:
         yield
     finally:
-        _SHARED.remove(pools)
+        _SHARED.pop()  # blocks nest: this one is the innermost
         for pool in pools.values():
             pool.shutdown(wait=True, cancel_futures=True)
 
