@@ -15,7 +15,6 @@ faster parts.
 
 from __future__ import annotations
 
-import copy
 import math
 
 import numpy as np
@@ -47,36 +46,9 @@ def clip(x: float, low: float, high: float) -> float:
     return low if x < low else (high if x > high else x)
 
 
-_IMMUTABLE = frozenset({float, int, bool, str, type(None), np.float64, np.bool_})
-"""Types whose values `copy.deepcopy` returns as they are, or (numpy's
-scalars) as an equal immutable copy."""
-
-
-def _is_immutable(value) -> bool:
-    kind = type(value)
-    if kind is tuple:
-        return all(type(item) in _IMMUTABLE for item in value)
-    return kind in _IMMUTABLE
-
-
 class FastIDMVehicle(IDMVehicle):
     """highway-env's `IDMVehicle` (the background traffic) with its per-step
     methods on floats."""
-
-    def __deepcopy__(self, memo: dict):
-        """`copy.deepcopy`'s copy (a new instance whose attributes are deep
-        copies, cycles through `memo`), sharing the attributes that are
-        immutable scalars or tuples of them instead of copying each, and the
-        attribute names with them."""
-        kind = type(self)
-        twin = memo[id(self)] = kind.__new__(kind)
-        twin.__dict__.update(
-            {
-                name: value if _is_immutable(value) else copy.deepcopy(value, memo)
-                for name, value in self.__dict__.items()
-            }
-        )
-        return twin
 
     def act(self, action=None) -> None:
         """`IDMVehicle.act` (MOBIL, steering, IDM behind the current and the

@@ -11,7 +11,6 @@ import pytest
 from ego.twin import RandomStateCopy, twin
 from repro.config import SCENARIOS, load_config
 from repro.engine.fast import adopt
-from repro.engine.fast.vehicles import FastIDMVehicle
 from repro.scenarios import get_scenario
 
 
@@ -76,30 +75,3 @@ def test_a_twin_of_a_twin_draws_as_the_first_one_would():
     expected = copy.deepcopy(scene.road.np_random).randint(1000, size=4)
     assert second.road.np_random.randint(1000, size=4).tolist() == expected.tolist()
     assert first.road.np_random.randint(1000, size=4).tolist() == expected.tolist()
-
-
-@pytest.mark.parametrize("scenario", SCENARIOS)
-def test_a_fast_vehicles_deep_copy_is_copy_deepcopys(scenario, monkeypatch):
-    """Every attribute is what `copy.deepcopy` without the fast vehicles'
-    `__deepcopy__` gives: equal, the same object where that copy shares it
-    (the lanes in the memo, immutable values), a new one where it copies; the
-    two copies step alike."""
-    scene = _scene(scenario, engine_fast=True)
-    ours = _deep(scene)
-    with monkeypatch.context() as patched:
-        patched.delattr(FastIDMVehicle, "__deepcopy__")
-        reference = _deep(scene)
-    vehicles = scene.road.vehicles, ours.road.vehicles, reference.road.vehicles
-    for original, mine, theirs in zip(*vehicles, strict=True):
-        assert type(mine) is type(theirs) is type(original)
-        assert mine.__dict__.keys() == theirs.__dict__.keys()
-        for name, value in theirs.__dict__.items():
-            shared = value is getattr(original, name)
-            assert (getattr(mine, name) is getattr(original, name)) == shared, name
-            assert type(getattr(mine, name)) is type(value), name
-        assert mine.road is ours.road and mine.position is not original.position
-    for _ in range(45):
-        for one in (ours, reference):
-            one.road.act()
-            one.road.step(1 / 15)
-        assert _states(ours) == _states(reference)
