@@ -1,5 +1,5 @@
 """Engine performance: the two engines against each other and against stock
-`merge-v0`, and worker scaling.
+`merge-v0`, worker scaling, and one worker pool shared by a command's runs.
 
 Run with ``nox -s bench -- benchmarks/test_bench_engine.py``; the summary at the
 end of the module gives, per scenario and engine (`protocol.engine`), episodes
@@ -8,6 +8,7 @@ wall seconds per simulated second beside stock `merge-v0`, all measured in the
 same alternating rounds (docs/performance.md). Nothing here asserts a timing.
 """
 
+import contextlib
 import os
 import platform
 import statistics
@@ -22,7 +23,7 @@ from conftest import WARMUP, rounds, size
 
 from repro.config import ENGINES, load_config, with_engine
 from repro.engine.episode import _go_is_safe, run_episode
-from repro.execution.runner import run_tasks
+from repro.execution.runner import connected, execute_local, run_tasks
 from repro.execution.tasks import episode_seed, grid
 from repro.reproduce.cells import Arm
 
@@ -38,6 +39,8 @@ SCENARIOS = ("merging", "roundabout", "intersection")
 ROUNDS = rounds(5)
 REFERENCE_STEPS = size(40, 4)  # merge-v0 policy steps per round
 RUNNER_EPISODES = size(400, 10)  # per scenario
+POOL_RUNS = size(6, 2)  # runs per batch: a reproduction's points, in small
+POOL_EPISODES = size(80, 40)  # per run: 4 chunks (2 with BENCH_SMOKE), 2 workers
 STATS: dict = {}
 
 
@@ -99,6 +102,14 @@ def _summary() -> list[str]:
                 f"fast {len(SEEDS) / rates['fast']:.1f} episodes/s: "
                 f"fast engine {ratio:.2f}x highway-env engine"
             )
+    if "pool" in STATS:
+        own, shared = (
+            statistics.median(r[k] for r in STATS["pool"]) for k in ("own", "shared")
+        )
+        lines.append(
+            f"  {POOL_RUNS} runs of {POOL_EPISODES} episodes on 2 workers: a pool "
+            f"per run {own:.1f} s, one shared pool {shared:.1f} s ({own / shared:.2f}x)"
+        )
     if {"workers_1", "workers_2"} <= STATS.keys():
         speedup = STATS["workers_1"] / STATS["workers_2"]
         lines.append(f"  runner, 2 workers vs 1: {speedup:.2f}x")
@@ -205,6 +216,26 @@ def test_arm_side_by_side():
                 found[f"{scenario} {engine}"] = time.perf_counter() - start
         rounds.append(found)
     STATS["arm"] = rounds
+
+
+def _pool_runs(shared: bool) -> float:
+    """Wall seconds of `POOL_RUNS` runs on 2 workers, each with a pool of its
+    own or all in one `connected` block (one pool)."""
+    tasks = grid(["merging"], ["cg-epd"], ["uniform"], POOL_EPISODES, 0)
+    start = time.perf_counter()
+    with connected("local", 2, None) if shared else contextlib.nullcontext():
+        for _ in range(POOL_RUNS):
+            for _ in execute_local(tasks, CONFIG, 2, None):
+                pass
+    return time.perf_counter() - start
+
+
+def test_shared_pool_side_by_side():
+    """A pool per run against one pool for all, alternating: what spawning two
+    workers (each importing highway-env and numba) costs a run."""
+    STATS["pool"] = [
+        {"own": _pool_runs(False), "shared": _pool_runs(True)} for _ in range(ROUNDS)
+    ]
 
 
 @pytest.mark.parametrize("workers", [1, 2])
