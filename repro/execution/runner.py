@@ -194,10 +194,16 @@ def _new_pool(workers: int, recycle: int | None) -> cf.ProcessPoolExecutor:
 @contextlib.contextmanager
 def _pool(workers: int, recycle: int | None) -> Iterator[cf.ProcessPoolExecutor]:
     """A process pool for one run: the open `connected` block's (started on
-    first use, and dropped if the run stops early), else one of its own."""
+    first use, and dropped if the run stops early), else one of its own. A
+    block holds one pool at a time: a run that needs another kind (recording
+    or not, another worker count) shuts the earlier one down first."""
     shared = _SHARED[-1] if _SHARED else None
     key = (workers, recycle)
     if shared is None or key not in shared:
+        if shared:
+            for earlier in shared.values():
+                earlier.shutdown(wait=True)
+            shared.clear()
         pool = _new_pool(workers, recycle)
         if shared is not None:
             shared[key] = pool

@@ -177,7 +177,8 @@ def test_a_permission_error_during_a_part_write_leaves_the_run_resumable(
 def test_runs_in_one_connected_block_share_its_worker_processes(tmp_path, same_table):
     """The second run of a block reuses the first run's pool (the same worker
     processes) and gives the table a run on its own gives; a run stopped early
-    drops the pool, and the block's end shuts the rest."""
+    drops the pool, a run with another worker count replaces it, and the
+    block's end shuts the last one."""
     tasks = grid(["merging"], ["cg-epd", "qg-g4-blind"], ["uniform"], 20, 7)
     run_tasks(tasks, CONFIG, tmp_path / "alone", workers=2)
     with connected("local", 2, None):
@@ -194,7 +195,11 @@ def test_runs_in_one_connected_block_share_its_worker_processes(tmp_path, same_t
         run_tasks(tasks[:40], CONFIG, tmp_path / "third", workers=2)
         (fresh,) = runner._SHARED[-1].values()
         assert fresh is not pool
+        run_tasks(tasks[:60], CONFIG, tmp_path / "three", workers=3)
+        (other,) = runner._SHARED[-1].values()  # one pool at a time
+        with pytest.raises(RuntimeError, match="shutdown"):
+            fresh.submit(int)
     assert runner._SHARED == []
     with pytest.raises(RuntimeError, match="shutdown"):
-        fresh.submit(int)
+        other.submit(int)
     assert same_table(_table(tmp_path / "alone"), _table(tmp_path / "second"))
