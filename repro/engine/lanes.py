@@ -114,19 +114,31 @@ def _first_minimum(candidates, distances: dict) -> LaneIndex:
     )
 
 
+def reachable_indexes(graph: dict, current: LaneIndex) -> list[LaneIndex]:
+    """The lanes of the current road, then of the roads after it, in order."""
+    _from, _to, _ = current
+    roads = [(_from, _to), *((_to, after) for after in graph.get(_to, {}))]
+    return [(a, b, i) for a, b in roads for i in range(len(graph[a][b]))]
+
+
+def lane_indexes(graph: dict) -> list[LaneIndex]:
+    """Every lane of a network's graph, in its order (highway-env's search order)."""
+    return [
+        (_from, _to, i)
+        for _from, roads in graph.items()
+        for _to, lanes in roads.items()
+        for i in range(len(lanes))
+    ]
+
+
 def _reachable(network: RoadNetwork, current: LaneIndex) -> tuple:
     """(index, lane, bound) of every lane of the current road and the next ones."""
     table = _REACHABLE.setdefault(network, {})
     if current not in table:
-        _from, _to, _ = current
-        graph = network.graph
-        indexes = [(_from, _to, i) for i in range(len(graph[_from][_to]))]
-        for after, lanes in graph.get(_to, {}).items():
-            indexes += [(_to, after, i) for i in range(len(lanes))]
-        lanes = [network.get_lane(index) for index in indexes]
+        indexes = reachable_indexes(network.graph, current)
         table[current] = tuple(
             (index, lane, _lower_bound(lane))
-            for index, lane in zip(indexes, lanes, strict=True)
+            for index, lane in ((i, network.get_lane(i)) for i in indexes)
         )
     return table[current]
 
@@ -135,10 +147,10 @@ def _every_lane(network: RoadNetwork) -> tuple:
     """(index, lane, bound) of every lane of the network, in its graph's order."""
     if network not in _EVERY:
         _EVERY[network] = tuple(
-            ((_from, _to, i), lane, _lower_bound(lane))
-            for _from, roads in network.graph.items()
-            for _to, lanes in roads.items()
-            for i, lane in enumerate(lanes)
+            (index, lane, _lower_bound(lane))
+            for index, lane in (
+                (i, network.get_lane(i)) for i in lane_indexes(network.graph)
+            )
         )
     return _EVERY[network]
 

@@ -17,6 +17,8 @@ from highway_env.road.lane import CircularLane, SineLane
 from highway_env.road.road import LaneIndex, RoadNetwork
 from numba import njit
 
+from repro.engine.lanes import lane_indexes
+
 STRAIGHT, SINE, CIRCLE = 0.0, 1.0, 2.0  # a row's kind, its first column
 _PI = math.pi
 _TAU = 2 * math.pi
@@ -51,12 +53,7 @@ class LaneTable:
     def __init__(self, network: RoadNetwork):
         """`network`'s lanes must all be straight, sine or circular lanes with
         highway-env's geometry."""
-        self.indexes: list[LaneIndex] = [
-            (_from, _to, i)
-            for _from, roads in network.graph.items()
-            for _to, lanes in roads.items()
-            for i in range(len(lanes))
-        ]
+        self.indexes: list[LaneIndex] = lane_indexes(network.graph)
         self.rows = np.asarray(
             [lane_row(network.get_lane(index)) for index in self.indexes],
             dtype=np.float64,

@@ -17,6 +17,7 @@ from highway_env.road.road import LaneIndex
 from numba import njit
 
 from repro.engine.fast.geometry import LaneTable, distance_with_heading
+from repro.engine.lanes import reachable_indexes
 
 
 class LaneSearch:
@@ -45,13 +46,9 @@ class LaneSearch:
 
     def _reachable_rows(self, current: LaneIndex) -> np.ndarray:
         """Rows of the current road's lanes, then of the roads after it."""
-        _from, _to, _ = current
-        graph, row = self._graph, self._lanes.row
-        roads = [(_from, _to), *((_to, after) for after in graph.get(_to, {}))]
-        return np.asarray(
-            [row[(a, b, i)] for a, b in roads for i in range(len(graph[a][b]))],
-            dtype=np.int64,
-        )
+        row = self._lanes.row
+        indexes = reachable_indexes(self._graph, current)
+        return np.asarray([row[index] for index in indexes], dtype=np.int64)
 
 
 @njit(cache=True)

@@ -1,4 +1,5 @@
-"""highway-env's vehicle models with their per-step arithmetic on floats.
+"""highway-env's vehicle models with their per-step arithmetic on floats, and
+three of them compiled where the network has a lane table.
 
 The kinematic bicycle (`Vehicle.step`), the traffic's `IDMVehicle.act` and
 lane search (`Vehicle.on_state_update`), the lane-following and speed control
@@ -7,10 +8,12 @@ lane search (`Vehicle.on_state_update`), the lane-following and speed control
 collision pre-check (`RoadObject._is_colliding`'s distance test) perform the
 same IEEE operations in the same order as highway-env's, on Python floats
 instead of two-element arrays (see `repro.engine.fast.lanes` for why the two
-agree). The rectangle test behind the pre-check is highway-env's, skipped
-only when its answer is sure to be "apart" (`repro.engine.fast.collisions`).
-Everything else, MOBIL among it, is highway-env's own code, run on these
-faster parts.
+agree). The lane search, the steering control and the neighbour search call
+their compiled versions (`search`, `control`, `neighbours`) on the network's
+lane table, and keep the float ones for a network without one. The rectangle
+test behind the pre-check is highway-env's, skipped only when its answer is
+sure to be "apart" (`repro.engine.fast.collisions`). Everything else, MOBIL
+among it, is highway-env's own code, run on these faster parts.
 """
 
 from __future__ import annotations
@@ -226,7 +229,7 @@ class FastActorVehicle(FastIDMVehicle, ActorVehicle):
 
 
 class FastRoad(Road):
-    """highway-env's `Road` with its neighbour search on floats."""
+    """highway-env's `Road` with its neighbour search compiled or on floats."""
 
     def neighbour_vehicles(self, vehicle, lane_index=None):
         """`Road.neighbour_vehicles`, compiled on the network's lane table
